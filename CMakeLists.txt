@@ -1,0 +1,26 @@
+cmake_minimum_required(VERSION 3.25)
+project(flyshift VERSION 0.1.0 DESCRIPTION "TCU firmware for a flywheel-assisted AMT" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(FLYSHIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FLYSHIFT_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(FLYSHIFT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(FlyshiftFlags)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_subdirectory(hal)
+
+add_subdirectory(model)
+add_subdirectory(tools)
+
+if(FLYSHIFT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

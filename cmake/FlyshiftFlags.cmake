@@ -1,0 +1,22 @@
+# Compile flags shared by every project target, as INTERFACE libraries so that host and
+# (later) cross builds take the same set. Third-party headers come in as SYSTEM includes
+# through their imported targets, so -Werror applies to project code only.
+
+add_library(flyshift_warnings INTERFACE)
+target_compile_options(flyshift_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Werror -Wshadow -Wdouble-promotion -Wimplicit-fallthrough
+  -Wconversion -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference)
+add_library(flyshift::warnings ALIAS flyshift_warnings)
+
+# Firmware rules (DESIGN.md §2): no exceptions, no RTTI, no thread-safe statics.
+add_library(flyshift_firmware_flags INTERFACE)
+target_compile_options(flyshift_firmware_flags INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
+target_link_libraries(flyshift_firmware_flags INTERFACE flyshift_warnings)
+add_library(flyshift::firmware_flags ALIAS flyshift_firmware_flags)
+
+if(FLYSHIFT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()

@@ -1,0 +1,3 @@
+# Host programs. Each subfolder is one tool or one tool library.
+add_subdirectory(scenario)
+add_subdirectory(sim)
