@@ -1,0 +1,153 @@
+// candump log files (`candump -L` / `candump -l`, canplayer, python-can's CanutilsLogWriter):
+// a zero-allocation line parser, a line formatter, and a streaming reader and writer.
+//
+// Line format (one frame a line):
+//     (1436509052.249713) vcan0 123#11223344            classic, 11-bit id (3 hex digits)
+//     (1436509052.249713) vcan0 12345678#1122           classic, 29-bit id (8 hex digits)
+//     (1436509052.249713) vcan0 123#R   123#R5           remote frame, optional DLC 0..8
+//     (1436509052.249713) vcan0 123##1AABBCC             CAN FD: '##', one flags nibble
+//                                                        (0x1 BRS, 0x2 ESI, 0x4 FDF), data
+//     (1436509052.249713) vcan0 20000080#0000000000000000 error frame: CAN_ERR_FLAG
+//                                                        (0x20000000) in an 8-digit id
+// Also read: 1 to 9 fraction digits in the timestamp (candump writes 6, some tools 9);
+// '.' between data bytes; a classic 8-byte frame's `_<dlc>` suffix (DLC 9..F, dropped);
+// python-can's trailing direction field ` R` (received) / ` T` (transmitted); any flags
+// nibble (unknown bits are ignored: new kernels set FDF 0x4 on every FD frame); lines
+// `DROPCOUNT: dropped N CAN frame(s) on '...' socket (total drops M)`; blank lines.
+//
+// Usage, host side (flyshift-dbc decode, replay):
+//     std::ifstream file(path, std::ios::binary);
+//     flyshift::hal::CandumpReader reader(file);
+//     flyshift::hal::CandumpRecord record;
+//     while (reader.next(record)) use(record.frame, record.interface);
+//     for (const auto& e : reader.errors()) report(e.line_number, e.column, e.reason);
+// A malformed line is skipped and reported (line number, column, reason); reading goes
+// on. Memory stays constant: the reader keeps one buffer and the first kMaxKeptErrors
+// errors (set_error_handler() sees every one).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "flyshift/hal/can_frame.hpp"
+
+namespace flyshift::hal {
+
+enum class CandumpLineKind : std::uint8_t {
+  kFrame,      // `frame` and `info.interface`, `info.direction` are set
+  kDropCount,  // a DROPCOUNT line; `info.dropped_frames` is set
+  kBlank,      // empty or white space only
+  kError,      // malformed; `error` says where and why
+};
+
+enum class CandumpDirection : std::uint8_t { kUnknown, kRx, kTx };
+
+struct CandumpLineInfo {
+  std::string_view interface;  // a view into the parsed line
+  CandumpDirection direction = CandumpDirection::kUnknown;
+  std::uint64_t dropped_frames = 0;
+};
+
+struct CandumpLineError {
+  std::size_t column = 0;   // 1-based column of the offending character
+  const char* reason = "";  // static text, no allocation
+};
+
+// Parses one line (without its '\n'; a trailing '\r' is ignored). Allocates nothing; on
+// kFrame `frame` is fully overwritten (bytes beyond its length are not cleared).
+[[nodiscard]] CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame,
+                                                 CandumpLineInfo& info, CandumpLineError& error);
+
+enum class CandumpTimestampDigits : std::uint8_t { kMicroseconds = 6, kNanoseconds = 9 };
+
+// Longest line format_candump_line() writes, not counting the interface name.
+inline constexpr std::size_t kCandumpMaxLineLengthWithoutInterface = 200;
+
+// Writes `frame` as a candump -L line, with '\n', into `out`; returns the number of chars
+// written, 0 if `out` is too small. Negative timestamps are written as 0.
+[[nodiscard]] std::size_t format_candump_line(
+    const CanFrame& frame, std::string_view interface, std::span<char> out,
+    CandumpTimestampDigits digits = CandumpTimestampDigits::kMicroseconds,
+    CandumpDirection direction = CandumpDirection::kUnknown);
+
+struct CandumpRecord {
+  CanFrame frame;
+  std::string_view interface;  // valid until the next call of CandumpReader::next()
+  CandumpDirection direction = CandumpDirection::kUnknown;
+  std::uint64_t line_number = 0;  // 1-based
+};
+
+struct CandumpError {
+  std::uint64_t line_number = 0;  // 1-based
+  std::size_t column = 0;         // 1-based
+  std::string reason;
+  std::string line;  // the offending line, cut at 200 chars
+};
+
+class CandumpReader {
+ public:
+  static constexpr std::size_t kDefaultBufferBytes = std::size_t{1} << 20U;
+  static constexpr std::size_t kMaxKeptErrors = 100;
+
+  // Reads from `input`, which must outlive the reader. Lines longer than the buffer are
+  // reported as errors and skipped.
+  explicit CandumpReader(std::istream& input, std::size_t buffer_bytes = kDefaultBufferBytes);
+
+  // Next frame, skipping blank, DROPCOUNT and malformed lines. False at the end of input
+  // (or when the stream fails; see io_failed()).
+  [[nodiscard]] bool next(CandumpRecord& record);
+
+  // Called for every malformed line as it is met (in addition to errors()).
+  void set_error_handler(std::function<void(const CandumpError&)> handler) {
+    error_handler_ = std::move(handler);
+  }
+  [[nodiscard]] const std::vector<CandumpError>& errors() const { return errors_; }
+  [[nodiscard]] std::uint64_t error_count() const { return error_count_; }
+  [[nodiscard]] std::uint64_t lines_read() const { return line_number_; }
+  [[nodiscard]] std::uint64_t frames_read() const { return frames_read_; }
+  // Sum of the counts of every DROPCOUNT line: frames the recorder lost.
+  [[nodiscard]] std::uint64_t dropped_frames() const { return dropped_frames_; }
+  [[nodiscard]] bool io_failed() const { return io_failed_; }
+
+ private:
+  [[nodiscard]] bool next_line(std::string_view& line);
+  [[nodiscard]] bool refill();
+  void report(std::string_view line, std::size_t column, std::string_view reason);
+
+  std::istream* input_;
+  std::vector<char> buffer_;
+  std::size_t begin_ = 0;  // first unconsumed byte in buffer_
+  std::size_t end_ = 0;    // one past the last valid byte
+  bool eof_ = false;
+  bool io_failed_ = false;
+  std::uint64_t line_number_ = 0;
+  std::uint64_t frames_read_ = 0;
+  std::uint64_t dropped_frames_ = 0;
+  std::uint64_t error_count_ = 0;
+  std::vector<CandumpError> errors_;
+  std::function<void(const CandumpError&)> error_handler_;
+};
+
+class CandumpWriter {
+ public:
+  explicit CandumpWriter(std::ostream& output,
+                         CandumpTimestampDigits digits = CandumpTimestampDigits::kMicroseconds)
+      : output_(&output), digits_(digits) {}
+
+  // False when the stream has failed.
+  [[nodiscard]] bool write(const CanFrame& frame, std::string_view interface,
+                           CandumpDirection direction = CandumpDirection::kUnknown);
+
+ private:
+  std::ostream* output_;
+  CandumpTimestampDigits digits_;
+  std::string line_;
+};
+
+}  // namespace flyshift::hal

@@ -1,0 +1,493 @@
+#include "flyshift/hal/candump_log.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <istream>
+#include <ostream>
+#include <utility>
+
+namespace flyshift::hal {
+namespace {
+
+constexpr std::uint32_t kCanErrFlag = 0x20000000U;  // linux/can.h CAN_ERR_FLAG
+constexpr std::uint8_t kNotHex = 0xFFU;
+constexpr std::uint8_t kFdFlagBrs = 0x1U;  // linux/can.h CANFD_BRS
+constexpr std::uint8_t kFdFlagEsi = 0x2U;  // linux/can.h CANFD_ESI
+constexpr std::size_t kErrorLineExcerpt = 200;
+
+constexpr std::array<std::uint8_t, 256> make_hex_table() {
+  std::array<std::uint8_t, 256> table{};
+  for (auto& entry : table)
+    entry = kNotHex;
+  for (std::uint8_t d = 0; d < 10; ++d)
+    table[static_cast<std::uint8_t>('0' + d)] = d;
+  for (std::uint8_t d = 0; d < 6; ++d) {
+    table[static_cast<std::uint8_t>('A' + d)] = static_cast<std::uint8_t>(10 + d);
+    table[static_cast<std::uint8_t>('a' + d)] = static_cast<std::uint8_t>(10 + d);
+  }
+  return table;
+}
+constexpr std::array<std::uint8_t, 256> kHexValue = make_hex_table();
+
+inline std::uint8_t hex_value(char c) {
+  return kHexValue[static_cast<unsigned char>(c)];
+}
+inline bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
+inline bool is_blank(char c) {
+  return c == ' ' || c == '\t';
+}
+
+// A cursor over one line that knows its column, so that every error can say where.
+class Cursor {
+ public:
+  explicit Cursor(std::string_view text)
+      : begin_(text.data()), p_(text.data()), end_(text.data() + text.size()) {}
+  [[nodiscard]] bool at_end() const { return p_ == end_; }
+  [[nodiscard]] char peek() const { return p_ == end_ ? '\0' : *p_; }
+  void advance() { ++p_; }
+  [[nodiscard]] const char* position() const { return p_; }
+  [[nodiscard]] std::size_t column() const { return static_cast<std::size_t>(p_ - begin_) + 1; }
+  void skip_blanks() {
+    while (p_ != end_ && is_blank(*p_))
+      ++p_;
+  }
+  [[nodiscard]] std::string_view remaining() const {
+    return {p_, static_cast<std::size_t>(end_ - p_)};
+  }
+
+ private:
+  const char* begin_;
+  const char* p_;
+  const char* end_;
+};
+
+CandumpLineKind fail(CandumpLineError& error, const Cursor& at, const char* reason) {
+  error.column = at.column();
+  error.reason = reason;
+  return CandumpLineKind::kError;
+}
+
+// "(seconds.fraction)" with 1..9 fraction digits.
+bool parse_timestamp(Cursor& cursor, std::int64_t& timestamp_ns, CandumpLineError& error) {
+  if (cursor.peek() != '(') {
+    (void)fail(error, cursor, "expected '(' opening the timestamp");
+    return false;
+  }
+  cursor.advance();
+  std::int64_t seconds = 0;
+  int second_digits = 0;
+  while (is_digit(cursor.peek())) {
+    if (++second_digits > 11) {  // beyond year 5000; also keeps the ns value inside int64
+      (void)fail(error, cursor, "timestamp seconds too large");
+      return false;
+    }
+    seconds = seconds * 10 + (cursor.peek() - '0');
+    cursor.advance();
+  }
+  if (second_digits == 0) {
+    (void)fail(error, cursor, "expected digits of the timestamp seconds");
+    return false;
+  }
+  if (cursor.peek() != '.') {
+    (void)fail(error, cursor, "expected '.' in the timestamp");
+    return false;
+  }
+  cursor.advance();
+  std::int64_t fraction = 0;
+  int fraction_digits = 0;
+  while (is_digit(cursor.peek())) {
+    if (++fraction_digits > 9) {
+      (void)fail(error, cursor, "more than 9 fraction digits in the timestamp");
+      return false;
+    }
+    fraction = fraction * 10 + (cursor.peek() - '0');
+    cursor.advance();
+  }
+  if (fraction_digits == 0) {
+    (void)fail(error, cursor, "expected fraction digits in the timestamp");
+    return false;
+  }
+  if (cursor.peek() != ')') {
+    (void)fail(error, cursor, "expected ')' closing the timestamp");
+    return false;
+  }
+  cursor.advance();
+  for (int d = fraction_digits; d < 9; ++d)
+    fraction *= 10;
+  timestamp_ns = seconds * 1'000'000'000 + fraction;
+  return true;
+}
+
+// Hex bytes, optionally separated by '.', up to `max_length`; stops at a blank, '_' or
+// the end of the line.
+bool parse_data(Cursor& cursor, std::size_t max_length, CanFrame& frame, CandumpLineError& error) {
+  std::size_t length = 0;
+  while (!cursor.at_end()) {
+    const char c = cursor.peek();
+    if (is_blank(c) || c == '_') break;
+    if (c == '.' && length > 0) {
+      cursor.advance();
+      continue;
+    }
+    const std::uint8_t high = hex_value(c);
+    if (high == kNotHex) {
+      (void)fail(error, cursor, "expected a hex digit in the data");
+      return false;
+    }
+    cursor.advance();
+    const std::uint8_t low = hex_value(cursor.peek());
+    if (low == kNotHex) {
+      (void)fail(error, cursor, "odd number of hex digits in the data");
+      return false;
+    }
+    if (length == max_length) {
+      (void)fail(error, cursor,
+                 max_length == kClassicMaxLength ? "more than 8 data bytes in a classic frame"
+                                                 : "more than 64 data bytes in a CAN FD frame");
+      return false;
+    }
+    cursor.advance();
+    frame.data[length++] = static_cast<std::uint8_t>((high << 4U) | low);
+  }
+  frame.length = static_cast<std::uint8_t>(length);
+  return true;
+}
+
+CandumpLineKind parse_drop_count(Cursor cursor, CandumpLineInfo& info, CandumpLineError& error) {
+  constexpr std::string_view kPrefix = "DROPCOUNT: dropped ";
+  if (!cursor.remaining().starts_with(kPrefix)) {
+    for (std::size_t i = 0; i < kPrefix.size() && cursor.peek() == kPrefix[i]; ++i) {
+      cursor.advance();
+    }
+    return fail(error, cursor, "malformed DROPCOUNT line (expected 'DROPCOUNT: dropped N')");
+  }
+  for (std::size_t i = 0; i < kPrefix.size(); ++i)
+    cursor.advance();
+  std::uint64_t count = 0;
+  int digits = 0;
+  while (is_digit(cursor.peek())) {
+    if (++digits > 19) return fail(error, cursor, "DROPCOUNT count too large");
+    count = count * 10 + static_cast<std::uint64_t>(cursor.peek() - '0');
+    cursor.advance();
+  }
+  if (digits == 0) return fail(error, cursor, "expected the number of dropped frames");
+  info.dropped_frames = count;
+  info.interface = {};
+  info.direction = CandumpDirection::kUnknown;
+  return CandumpLineKind::kDropCount;
+}
+
+}  // namespace
+
+CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame, CandumpLineInfo& info,
+                                   CandumpLineError& error) {
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  Cursor cursor(line);
+  cursor.skip_blanks();
+  if (cursor.at_end()) return CandumpLineKind::kBlank;
+  if (cursor.peek() == 'D') return parse_drop_count(cursor, info, error);
+
+  std::int64_t timestamp_ns = 0;
+  if (!parse_timestamp(cursor, timestamp_ns, error)) return CandumpLineKind::kError;
+  if (!is_blank(cursor.peek())) return fail(error, cursor, "expected a blank after the timestamp");
+  cursor.skip_blanks();
+
+  const char* interface_begin = cursor.position();
+  while (!cursor.at_end() && !is_blank(cursor.peek()))
+    cursor.advance();
+  if (cursor.position() == interface_begin)
+    return fail(error, cursor, "expected an interface name");
+  info.interface = {interface_begin, static_cast<std::size_t>(cursor.position() - interface_begin)};
+  cursor.skip_blanks();
+
+  // Identifier: 3 hex digits standard, 8 extended (or an error frame with CAN_ERR_FLAG).
+  const std::size_t id_column = cursor.column();
+  std::uint32_t raw_id = 0;
+  int id_digits = 0;
+  for (std::uint8_t digit = hex_value(cursor.peek()); digit != kNotHex;
+       digit = hex_value(cursor.peek())) {
+    if (++id_digits > 8) return fail(error, cursor, "identifier longer than 8 hex digits");
+    raw_id = (raw_id << 4U) | digit;
+    cursor.advance();
+  }
+  if (cursor.peek() != '#') {
+    return fail(
+        error, cursor,
+        id_digits == 0 ? "expected a hex CAN identifier" : "expected '#' after the identifier");
+  }
+  frame.timestamp_ns = timestamp_ns;
+  frame.flags = 0;
+  if (id_digits == 3) {
+    if (raw_id > kStandardIdMask) {
+      error.column = id_column;
+      error.reason = "standard (3-digit) identifier beyond 0x7FF";
+      return CandumpLineKind::kError;
+    }
+    frame.id = raw_id;
+  } else if (id_digits == 8) {
+    if ((raw_id & kCanErrFlag) != 0U) {
+      frame.id = raw_id & ~kCanErrFlag;
+      frame.set(CanFlag::kError);
+    } else {
+      frame.id = raw_id;
+      frame.set(CanFlag::kExtended);
+    }
+    if (frame.id > kExtendedIdMask) {
+      error.column = id_column;
+      error.reason = "extended (8-digit) identifier beyond 29 bits";
+      return CandumpLineKind::kError;
+    }
+  } else {
+    error.column = id_column;
+    error.reason = "identifier must have 3 (standard) or 8 (extended) hex digits";
+    return CandumpLineKind::kError;
+  }
+  cursor.advance();  // '#'
+
+  if (cursor.peek() == '#') {  // CAN FD
+    if (frame.is_error()) return fail(error, cursor, "error frame written as CAN FD");
+    cursor.advance();
+    const std::uint8_t fd_flags = hex_value(cursor.peek());
+    if (fd_flags == kNotHex)
+      return fail(error, cursor, "expected the CAN FD flags nibble after '##'");
+    cursor.advance();
+    frame.set(CanFlag::kFd);
+    frame.set(CanFlag::kBrs, (fd_flags & kFdFlagBrs) != 0U);
+    frame.set(CanFlag::kEsi, (fd_flags & kFdFlagEsi) != 0U);
+    const std::size_t data_column = cursor.column();
+    if (!parse_data(cursor, kFdMaxLength, frame, error)) return CandumpLineKind::kError;
+    if (!is_valid_fd_length(frame.length)) {
+      error.column = data_column;
+      error.reason = "CAN FD length is not one of 0..8, 12, 16, 20, 24, 32, 48, 64";
+      return CandumpLineKind::kError;
+    }
+  } else if (cursor.peek() == 'R' || cursor.peek() == 'r') {  // remote frame
+    cursor.advance();
+    frame.set(CanFlag::kRtr);
+    frame.length = 0;
+    if (is_digit(cursor.peek())) {
+      const auto dlc = static_cast<std::uint8_t>(cursor.peek() - '0');
+      if (dlc > 8U) return fail(error, cursor, "remote frame DLC beyond 8");
+      frame.length = dlc;
+      cursor.advance();
+    }
+  } else {
+    if (!parse_data(cursor, kClassicMaxLength, frame, error)) return CandumpLineKind::kError;
+    if (cursor.peek() == '_') {  // len8_dlc of an 8-byte classic frame: DLC 9..F
+      if (frame.length != 8U)
+        return fail(error, cursor, "'_<dlc>' suffix on a frame without 8 bytes");
+      cursor.advance();
+      const std::uint8_t dlc = hex_value(cursor.peek());
+      if (dlc == kNotHex || dlc < 9U) return fail(error, cursor, "expected a DLC 9..F after '_'");
+      cursor.advance();
+    }
+  }
+
+  info.direction = CandumpDirection::kUnknown;
+  info.dropped_frames = 0;
+  if (cursor.at_end()) return CandumpLineKind::kFrame;
+  if (!is_blank(cursor.peek())) return fail(error, cursor, "unexpected character after the frame");
+  cursor.skip_blanks();
+  if (cursor.at_end()) return CandumpLineKind::kFrame;
+  // python-can's CanutilsLogWriter adds the direction: R(eceived) or T(ransmitted).
+  const char direction = cursor.peek();
+  if (direction == 'R' || direction == 'T') {
+    cursor.advance();
+    cursor.skip_blanks();
+    if (cursor.at_end()) {
+      info.direction = direction == 'R' ? CandumpDirection::kRx : CandumpDirection::kTx;
+      return CandumpLineKind::kFrame;
+    }
+  }
+  return fail(error, cursor,
+              "unexpected text after the frame (only a direction R or T may follow)");
+}
+
+namespace {
+
+constexpr std::array<char, 16> kHexDigits{'0', '1', '2', '3', '4', '5', '6', '7',
+                                          '8', '9', 'A', 'B', 'C', 'D', 'E', 'F'};
+
+char* put_hex(char* out, std::uint32_t value, int digits) {
+  for (int i = digits - 1; i >= 0; --i) {
+    out[i] = kHexDigits[value & 0xFU];
+    value >>= 4U;
+  }
+  return out + digits;
+}
+
+char* put_decimal(char* out, std::uint64_t value, int min_digits) {
+  std::array<char, 20> reversed{};
+  int n = 0;
+  do {
+    reversed[static_cast<std::size_t>(n++)] = static_cast<char>('0' + value % 10);
+    value /= 10;
+  } while (value != 0);
+  while (n < min_digits)
+    reversed[static_cast<std::size_t>(n++)] = '0';
+  while (n > 0)
+    *out++ = reversed[static_cast<std::size_t>(--n)];
+  return out;
+}
+
+}  // namespace
+
+std::size_t format_candump_line(const CanFrame& frame, std::string_view interface,
+                                std::span<char> out, CandumpTimestampDigits digits,
+                                CandumpDirection direction) {
+  if (out.size() < kCandumpMaxLineLengthWithoutInterface + interface.size()) return 0;
+  char* p = out.data();
+  const std::int64_t timestamp_ns = std::max<std::int64_t>(frame.timestamp_ns, 0);
+  const auto ns = static_cast<std::uint64_t>(timestamp_ns);
+  *p++ = '(';
+  p = put_decimal(p, ns / 1'000'000'000U, 10);
+  *p++ = '.';
+  if (digits == CandumpTimestampDigits::kNanoseconds) {
+    p = put_decimal(p, ns % 1'000'000'000U, 9);
+  } else {
+    p = put_decimal(p, (ns % 1'000'000'000U) / 1000U, 6);
+  }
+  *p++ = ')';
+  *p++ = ' ';
+  p = std::copy(interface.begin(), interface.end(), p);
+  *p++ = ' ';
+  if (frame.is_error()) {
+    p = put_hex(p, (frame.id & can_error::kMask) | kCanErrFlag, 8);
+  } else if (frame.is_extended()) {
+    p = put_hex(p, frame.id & kExtendedIdMask, 8);
+  } else {
+    p = put_hex(p, frame.id & kStandardIdMask, 3);
+  }
+  *p++ = '#';
+  if (frame.is_fd()) {
+    *p++ = '#';
+    std::uint8_t fd_flags = 0;
+    if (frame.has(CanFlag::kBrs)) fd_flags |= kFdFlagBrs;
+    if (frame.has(CanFlag::kEsi)) fd_flags |= kFdFlagEsi;
+    *p++ = kHexDigits[fd_flags];
+  }
+  if (frame.is_rtr() && !frame.is_fd()) {
+    *p++ = 'R';
+    if (frame.length > 0U) *p++ = static_cast<char>('0' + std::min<std::uint8_t>(frame.length, 8));
+  } else {
+    const std::size_t length =
+        std::min<std::size_t>(frame.length, frame.is_fd() ? kFdMaxLength : kClassicMaxLength);
+    for (std::size_t i = 0; i < length; ++i) {
+      *p++ = kHexDigits[frame.data[i] >> 4U];
+      *p++ = kHexDigits[frame.data[i] & 0xFU];
+    }
+  }
+  if (direction != CandumpDirection::kUnknown) {
+    *p++ = ' ';
+    *p++ = direction == CandumpDirection::kRx ? 'R' : 'T';
+  }
+  *p++ = '\n';
+  return static_cast<std::size_t>(p - out.data());
+}
+
+CandumpReader::CandumpReader(std::istream& input, std::size_t buffer_bytes)
+    : input_(&input), buffer_(std::max<std::size_t>(buffer_bytes, 256)) {}
+
+bool CandumpReader::refill() {
+  if (eof_) return false;
+  // Keep the partial line at the front, fill the rest.
+  if (begin_ > 0) {
+    std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
+    end_ -= begin_;
+    begin_ = 0;
+  }
+  if (end_ == buffer_.size()) return false;
+  input_->read(buffer_.data() + end_, static_cast<std::streamsize>(buffer_.size() - end_));
+  const auto got = static_cast<std::size_t>(input_->gcount());
+  end_ += got;
+  if (!*input_) {
+    eof_ = true;
+    if (input_->bad()) io_failed_ = true;
+  }
+  return got > 0;
+}
+
+bool CandumpReader::next_line(std::string_view& line) {
+  for (;;) {
+    const char* start = buffer_.data() + begin_;
+    const auto* newline = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
+    if (newline != nullptr) {
+      const auto length = static_cast<std::size_t>(newline - start);
+      line = {start, length};
+      begin_ += length + 1;
+      ++line_number_;
+      return true;
+    }
+    if (end_ - begin_ == buffer_.size()) {
+      // A line longer than the whole buffer: report it, then drop bytes up to its end.
+      ++line_number_;
+      report({start, std::min<std::size_t>(end_ - begin_, kErrorLineExcerpt)}, 1,
+             "line longer than the read buffer");
+      begin_ = end_;
+      for (;;) {
+        if (!refill()) return false;
+        const auto* rest = static_cast<const char*>(std::memchr(buffer_.data(), '\n', end_));
+        if (rest != nullptr) {
+          begin_ = static_cast<std::size_t>(rest - buffer_.data()) + 1;
+          break;
+        }
+        begin_ = end_;
+      }
+      continue;
+    }
+    if (!refill()) {
+      if (begin_ == end_) return false;
+      line = {buffer_.data() + begin_, end_ - begin_};  // last line without '\n'
+      begin_ = end_;
+      ++line_number_;
+      return true;
+    }
+  }
+}
+
+bool CandumpReader::next(CandumpRecord& record) {
+  std::string_view line;
+  CandumpLineInfo info;
+  CandumpLineError error;
+  while (next_line(line)) {
+    switch (parse_candump_line(line, record.frame, info, error)) {
+      case CandumpLineKind::kFrame:
+        record.interface = info.interface;
+        record.direction = info.direction;
+        record.line_number = line_number_;
+        ++frames_read_;
+        return true;
+      case CandumpLineKind::kDropCount:
+        dropped_frames_ += info.dropped_frames;
+        break;
+      case CandumpLineKind::kBlank:
+        break;
+      case CandumpLineKind::kError:
+        report(line, error.column, error.reason);
+        break;
+    }
+  }
+  return false;
+}
+
+void CandumpReader::report(std::string_view line, std::size_t column, std::string_view reason) {
+  ++error_count_;
+  if (!error_handler_ && errors_.size() >= kMaxKeptErrors) return;
+  CandumpError error{line_number_, column, std::string(reason),
+                     std::string(line.substr(0, kErrorLineExcerpt))};
+  if (error_handler_) error_handler_(error);
+  if (errors_.size() < kMaxKeptErrors) errors_.push_back(std::move(error));
+}
+
+bool CandumpWriter::write(const CanFrame& frame, std::string_view interface,
+                          CandumpDirection direction) {
+  line_.resize(kCandumpMaxLineLengthWithoutInterface + interface.size());
+  const std::size_t length = format_candump_line(frame, interface, line_, digits_, direction);
+  output_->write(line_.data(), static_cast<std::streamsize>(length));
+  return static_cast<bool>(*output_);
+}
+
+}  // namespace flyshift::hal
