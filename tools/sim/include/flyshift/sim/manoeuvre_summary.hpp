@@ -1,0 +1,60 @@
+// What a manoeuvre is judged by: time 10 -> 100 km/h, and per shift its duration, the
+// deepest acceleration dip (the torque gap) and the clutch energy.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "flyshift/model/plant.hpp"
+
+namespace flyshift::sim {
+
+struct ShiftRecord {
+  int from_gear = 0;
+  int to_gear = 0;
+  double start_s = 0.0;  // the clutch command starts to fall (or the clutch slips)
+  double end_s = 0.0;    // the clutch locks in the new gear
+  double acceleration_before_m_s2 = 0.0;
+  double min_acceleration_m_s2 = 0.0;
+  double clutch_energy_j = 0.0;
+};
+
+struct ManoeuvreSummary {
+  std::optional<double> t_10_kmh_s;
+  std::optional<double> t_100_kmh_s;
+  std::vector<ShiftRecord> shifts;
+  double clutch_energy_j = 0.0;
+  double final_speed_kmh = 0.0;
+  double final_time_s = 0.0;
+  int final_gear = 0;
+
+  [[nodiscard]] std::optional<double> time_10_to_100_s() const;
+};
+
+// Watches plant outputs step by step and builds the summary.
+class SummaryRecorder {
+ public:
+  void observe(const model::PlantOutput& output, const model::PlantInputs& inputs);
+  [[nodiscard]] const ManoeuvreSummary& summary() const { return summary_; }
+
+ private:
+  ManoeuvreSummary summary_;
+  bool in_window_ = false;
+  ShiftRecord current_{};
+  double window_clutch_start_j_ = 0.0;
+  double last_locked_acceleration_m_s2_ = 0.0;
+  int last_locked_gear_ = 0;
+  // Where the clutch command began to fall: the shift starts there (before lock-up breaks).
+  bool releasing_ = false;
+  double release_start_s_ = 0.0;
+  double release_acceleration_m_s2_ = 0.0;
+  double release_start_command_nm_ = 0.0;
+  double last_clutch_command_nm_ = 0.0;
+  bool started_ = false;
+};
+
+// Human-readable report.
+[[nodiscard]] std::string format_summary(const std::string& title, const ManoeuvreSummary& summary);
+
+}  // namespace flyshift::sim

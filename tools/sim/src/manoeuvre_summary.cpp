@@ -1,0 +1,102 @@
+#include "flyshift/sim/manoeuvre_summary.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "flyshift/model/units.hpp"
+
+namespace flyshift::sim {
+
+std::optional<double> ManoeuvreSummary::time_10_to_100_s() const {
+  if (!t_10_kmh_s || !t_100_kmh_s) return std::nullopt;
+  return *t_100_kmh_s - *t_10_kmh_s;
+}
+
+void SummaryRecorder::observe(const model::PlantOutput& output, const model::PlantInputs& inputs) {
+  const model::PlantTruth& truth = output.truth;
+  const double v_kmh = model::m_s_to_kmh(truth.v_m_s);
+  const double command_nm = inputs.clutch_capacity_command_nm;
+  if (!started_) {
+    started_ = true;
+    last_clutch_command_nm_ = command_nm;
+    if (v_kmh >= 10.0) summary_.t_10_kmh_s = truth.t_s;
+  }
+  if (!summary_.t_10_kmh_s && v_kmh >= 10.0) summary_.t_10_kmh_s = truth.t_s;
+  if (!summary_.t_100_kmh_s && v_kmh >= 100.0) summary_.t_100_kmh_s = truth.t_s;
+
+  const bool locked = truth.clutch_state == model::ClutchState::locked;
+  if (!in_window_ && locked) {
+    if (!releasing_ && command_nm < last_clutch_command_nm_) {
+      releasing_ = true;
+      release_start_s_ = truth.t_s;
+      release_acceleration_m_s2_ = last_locked_acceleration_m_s2_;
+      release_start_command_nm_ = last_clutch_command_nm_;
+    } else if (releasing_ && command_nm >= release_start_command_nm_) {
+      releasing_ = false;  // the command came back without a slip: no shift
+    }
+  }
+  last_clutch_command_nm_ = command_nm;
+  if (!in_window_ && !locked) {
+    in_window_ = true;
+    current_ = ShiftRecord{};
+    current_.from_gear = last_locked_gear_;
+    current_.start_s = releasing_ ? release_start_s_ : truth.t_s;
+    current_.acceleration_before_m_s2 =
+        releasing_ ? release_acceleration_m_s2_ : last_locked_acceleration_m_s2_;
+    current_.min_acceleration_m_s2 = truth.a_m_s2;
+    window_clutch_start_j_ = truth.energy.clutch_loss_j;
+    releasing_ = false;
+  }
+  if (in_window_) {
+    current_.min_acceleration_m_s2 = std::min(current_.min_acceleration_m_s2, truth.a_m_s2);
+    if (locked) {
+      in_window_ = false;
+      // A slip that ends in the gear it started in was no shift.
+      if (truth.mechanical_gear != current_.from_gear && truth.mechanical_gear != 0) {
+        current_.to_gear = truth.mechanical_gear;
+        current_.end_s = truth.t_s;
+        current_.clutch_energy_j = truth.energy.clutch_loss_j - window_clutch_start_j_;
+        summary_.shifts.push_back(current_);
+      }
+    }
+  }
+  if (locked) {
+    last_locked_acceleration_m_s2_ = truth.a_m_s2;
+    if (truth.mechanical_gear != 0) last_locked_gear_ = truth.mechanical_gear;
+  }
+  summary_.clutch_energy_j = truth.energy.clutch_loss_j;
+  summary_.final_speed_kmh = v_kmh;
+  summary_.final_time_s = truth.t_s;
+  summary_.final_gear = truth.mechanical_gear;
+}
+
+std::string format_summary(const std::string& title, const ManoeuvreSummary& summary) {
+  std::string text;
+  char line[256];
+  std::snprintf(line, sizeof line, "== %s ==\n", title.c_str());
+  text += line;
+  if (const auto t = summary.time_10_to_100_s(); t) {
+    std::snprintf(line, sizeof line, "  time 10 -> 100 km/h : %.2f s (%.2f s -> %.2f s)\n", *t,
+                  *summary.t_10_kmh_s, *summary.t_100_kmh_s);
+  } else {
+    std::snprintf(line, sizeof line, "  time 10 -> 100 km/h : not reached\n");
+  }
+  text += line;
+  if (!summary.shifts.empty()) {
+    text += "  shift   start_s  dur_s  a_before_m_s2  a_min_m_s2  clutch_energy_kJ\n";
+  }
+  for (const ShiftRecord& s : summary.shifts) {
+    std::snprintf(line, sizeof line, "  %d -> %d  %7.2f  %5.2f  %13.2f  %10.2f  %16.2f\n",
+                  s.from_gear, s.to_gear, s.start_s, s.end_s - s.start_s,
+                  s.acceleration_before_m_s2, s.min_acceleration_m_s2, s.clutch_energy_j / 1000.0);
+    text += line;
+  }
+  std::snprintf(line, sizeof line,
+                "  clutch energy total : %.2f kJ; end: %.2f s, %.1f km/h, gear %d\n",
+                summary.clutch_energy_j / 1000.0, summary.final_time_s, summary.final_speed_kmh,
+                summary.final_gear);
+  text += line;
+  return text;
+}
+
+}  // namespace flyshift::sim
