@@ -1,14 +1,19 @@
 # hal: the boundary to hardware (DESIGN.md §2).
 #   flyshift::hal        firmware-clean core: CanFrame, CanBus, CanFilter, BusState, Clock,
-#                        MemoryBus. Built with the firmware flags; no Linux header in it.
+#                        MemoryBus. Header-only, checked under the firmware flags; no Linux header.
 #   flyshift::hal_linux  Linux backends: SocketCanBus and HostClock (CLOCK_MONOTONIC).
 #   flyshift::hal_log    candump log reader and writer (host side: std::string, iostreams).
 
-add_library(flyshift_hal STATIC src/memory_bus.cpp)
-target_include_directories(flyshift_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# PRIVATE: the firmware flags check this library and its headers; host users of the
-# headers (tools, tests) keep their own flags.
-target_link_libraries(flyshift_hal PRIVATE flyshift::firmware_flags)
+# Header-only on purpose: a static library built with -fno-rtti cannot hold polymorphic
+# classes (CanBus, MemoryBusNode) that RTTI host code derives from or instantiates (the
+# typeinfo is missing at link time). So every user compiles the headers with its own flags,
+# and flyshift_hal_firmware_check compiles them all with the firmware flags.
+add_library(flyshift_hal INTERFACE)
+target_include_directories(flyshift_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+add_library(flyshift_hal_firmware_check OBJECT src/firmware_check.cpp)
+target_include_directories(flyshift_hal_firmware_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(flyshift_hal_firmware_check PRIVATE flyshift::firmware_flags)
+add_dependencies(flyshift_hal flyshift_hal_firmware_check)
 add_library(flyshift::hal ALIAS flyshift_hal)
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")

@@ -18,10 +18,12 @@ constexpr std::size_t kErrorLineExcerpt = 200;
 
 constexpr std::array<std::uint8_t, 256> make_hex_table() {
   std::array<std::uint8_t, 256> table{};
-  for (auto& entry : table)
+  for (auto& entry : table) {
     entry = kNotHex;
-  for (std::uint8_t d = 0; d < 10; ++d)
+  }
+  for (std::uint8_t d = 0; d < 10; ++d) {
     table[static_cast<std::uint8_t>('0' + d)] = d;
+  }
   for (std::uint8_t d = 0; d < 6; ++d) {
     table[static_cast<std::uint8_t>('A' + d)] = static_cast<std::uint8_t>(10 + d);
     table[static_cast<std::uint8_t>('a' + d)] = static_cast<std::uint8_t>(10 + d);
@@ -51,8 +53,9 @@ class Cursor {
   [[nodiscard]] const char* position() const { return p_; }
   [[nodiscard]] std::size_t column() const { return static_cast<std::size_t>(p_ - begin_) + 1; }
   void skip_blanks() {
-    while (p_ != end_ && is_blank(*p_))
+    while (p_ != end_ && is_blank(*p_)) {
       ++p_;
+    }
   }
   [[nodiscard]] std::string_view remaining() const {
     return {p_, static_cast<std::size_t>(end_ - p_)};
@@ -115,8 +118,9 @@ bool parse_timestamp(Cursor& cursor, std::int64_t& timestamp_ns, CandumpLineErro
     return false;
   }
   cursor.advance();
-  for (int d = fraction_digits; d < 9; ++d)
+  for (int d = fraction_digits; d < 9; ++d) {
     fraction *= 10;
+  }
   timestamp_ns = seconds * 1'000'000'000 + fraction;
   return true;
 }
@@ -127,10 +131,18 @@ bool parse_data(Cursor& cursor, std::size_t max_length, CanFrame& frame, Candump
   std::size_t length = 0;
   while (!cursor.at_end()) {
     const char c = cursor.peek();
-    if (is_blank(c) || c == '_') break;
+    if (is_blank(c) || c == '_') {
+      break;
+    }
     if (c == '.' && length > 0) {
       cursor.advance();
       continue;
+    }
+    if (length == max_length) {
+      (void)fail(error, cursor,
+                 max_length == kClassicMaxLength ? "more than 8 data bytes in a classic frame"
+                                                 : "more than 64 data bytes in a CAN FD frame");
+      return false;
     }
     const std::uint8_t high = hex_value(c);
     if (high == kNotHex) {
@@ -141,12 +153,6 @@ bool parse_data(Cursor& cursor, std::size_t max_length, CanFrame& frame, Candump
     const std::uint8_t low = hex_value(cursor.peek());
     if (low == kNotHex) {
       (void)fail(error, cursor, "odd number of hex digits in the data");
-      return false;
-    }
-    if (length == max_length) {
-      (void)fail(error, cursor,
-                 max_length == kClassicMaxLength ? "more than 8 data bytes in a classic frame"
-                                                 : "more than 64 data bytes in a CAN FD frame");
       return false;
     }
     cursor.advance();
@@ -164,16 +170,21 @@ CandumpLineKind parse_drop_count(Cursor cursor, CandumpLineInfo& info, CandumpLi
     }
     return fail(error, cursor, "malformed DROPCOUNT line (expected 'DROPCOUNT: dropped N')");
   }
-  for (std::size_t i = 0; i < kPrefix.size(); ++i)
+  for (std::size_t i = 0; i < kPrefix.size(); ++i) {
     cursor.advance();
+  }
   std::uint64_t count = 0;
   int digits = 0;
   while (is_digit(cursor.peek())) {
-    if (++digits > 19) return fail(error, cursor, "DROPCOUNT count too large");
+    if (++digits > 19) {
+      return fail(error, cursor, "DROPCOUNT count too large");
+    }
     count = count * 10 + static_cast<std::uint64_t>(cursor.peek() - '0');
     cursor.advance();
   }
-  if (digits == 0) return fail(error, cursor, "expected the number of dropped frames");
+  if (digits == 0) {
+    return fail(error, cursor, "expected the number of dropped frames");
+  }
   info.dropped_frames = count;
   info.interface = {};
   info.direction = CandumpDirection::kUnknown;
@@ -184,22 +195,34 @@ CandumpLineKind parse_drop_count(Cursor cursor, CandumpLineInfo& info, CandumpLi
 
 CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame, CandumpLineInfo& info,
                                    CandumpLineError& error) {
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  if (!line.empty() && line.back() == '\r') {
+    line.remove_suffix(1);
+  }
   Cursor cursor(line);
   cursor.skip_blanks();
-  if (cursor.at_end()) return CandumpLineKind::kBlank;
-  if (cursor.peek() == 'D') return parse_drop_count(cursor, info, error);
+  if (cursor.at_end()) {
+    return CandumpLineKind::kBlank;
+  }
+  if (cursor.peek() == 'D') {
+    return parse_drop_count(cursor, info, error);
+  }
 
   std::int64_t timestamp_ns = 0;
-  if (!parse_timestamp(cursor, timestamp_ns, error)) return CandumpLineKind::kError;
-  if (!is_blank(cursor.peek())) return fail(error, cursor, "expected a blank after the timestamp");
+  if (!parse_timestamp(cursor, timestamp_ns, error)) {
+    return CandumpLineKind::kError;
+  }
+  if (!is_blank(cursor.peek())) {
+    return fail(error, cursor, "expected a blank after the timestamp");
+  }
   cursor.skip_blanks();
 
   const char* interface_begin = cursor.position();
-  while (!cursor.at_end() && !is_blank(cursor.peek()))
+  while (!cursor.at_end() && !is_blank(cursor.peek())) {
     cursor.advance();
-  if (cursor.position() == interface_begin)
+  }
+  if (cursor.position() == interface_begin) {
     return fail(error, cursor, "expected an interface name");
+  }
   info.interface = {interface_begin, static_cast<std::size_t>(cursor.position() - interface_begin)};
   cursor.skip_blanks();
 
@@ -209,7 +232,9 @@ CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame, Candu
   int id_digits = 0;
   for (std::uint8_t digit = hex_value(cursor.peek()); digit != kNotHex;
        digit = hex_value(cursor.peek())) {
-    if (++id_digits > 8) return fail(error, cursor, "identifier longer than 8 hex digits");
+    if (++id_digits > 8) {
+      return fail(error, cursor, "identifier longer than 8 hex digits");
+    }
     raw_id = (raw_id << 4U) | digit;
     cursor.advance();
   }
@@ -248,17 +273,22 @@ CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame, Candu
   cursor.advance();  // '#'
 
   if (cursor.peek() == '#') {  // CAN FD
-    if (frame.is_error()) return fail(error, cursor, "error frame written as CAN FD");
+    if (frame.is_error()) {
+      return fail(error, cursor, "error frame written as CAN FD");
+    }
     cursor.advance();
     const std::uint8_t fd_flags = hex_value(cursor.peek());
-    if (fd_flags == kNotHex)
+    if (fd_flags == kNotHex) {
       return fail(error, cursor, "expected the CAN FD flags nibble after '##'");
+    }
     cursor.advance();
     frame.set(CanFlag::kFd);
     frame.set(CanFlag::kBrs, (fd_flags & kFdFlagBrs) != 0U);
     frame.set(CanFlag::kEsi, (fd_flags & kFdFlagEsi) != 0U);
     const std::size_t data_column = cursor.column();
-    if (!parse_data(cursor, kFdMaxLength, frame, error)) return CandumpLineKind::kError;
+    if (!parse_data(cursor, kFdMaxLength, frame, error)) {
+      return CandumpLineKind::kError;
+    }
     if (!is_valid_fd_length(frame.length)) {
       error.column = data_column;
       error.reason = "CAN FD length is not one of 0..8, 12, 16, 20, 24, 32, 48, 64";
@@ -270,28 +300,41 @@ CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame, Candu
     frame.length = 0;
     if (is_digit(cursor.peek())) {
       const auto dlc = static_cast<std::uint8_t>(cursor.peek() - '0');
-      if (dlc > 8U) return fail(error, cursor, "remote frame DLC beyond 8");
+      if (dlc > 8U) {
+        return fail(error, cursor, "remote frame DLC beyond 8");
+      }
       frame.length = dlc;
       cursor.advance();
     }
   } else {
-    if (!parse_data(cursor, kClassicMaxLength, frame, error)) return CandumpLineKind::kError;
+    if (!parse_data(cursor, kClassicMaxLength, frame, error)) {
+      return CandumpLineKind::kError;
+    }
     if (cursor.peek() == '_') {  // len8_dlc of an 8-byte classic frame: DLC 9..F
-      if (frame.length != 8U)
+      if (frame.length != 8U) {
         return fail(error, cursor, "'_<dlc>' suffix on a frame without 8 bytes");
+      }
       cursor.advance();
       const std::uint8_t dlc = hex_value(cursor.peek());
-      if (dlc == kNotHex || dlc < 9U) return fail(error, cursor, "expected a DLC 9..F after '_'");
+      if (dlc == kNotHex || dlc < 9U) {
+        return fail(error, cursor, "expected a DLC 9..F after '_'");
+      }
       cursor.advance();
     }
   }
 
   info.direction = CandumpDirection::kUnknown;
   info.dropped_frames = 0;
-  if (cursor.at_end()) return CandumpLineKind::kFrame;
-  if (!is_blank(cursor.peek())) return fail(error, cursor, "unexpected character after the frame");
+  if (cursor.at_end()) {
+    return CandumpLineKind::kFrame;
+  }
+  if (!is_blank(cursor.peek())) {
+    return fail(error, cursor, "unexpected character after the frame");
+  }
   cursor.skip_blanks();
-  if (cursor.at_end()) return CandumpLineKind::kFrame;
+  if (cursor.at_end()) {
+    return CandumpLineKind::kFrame;
+  }
   // python-can's CanutilsLogWriter adds the direction: R(eceived) or T(ransmitted).
   const char direction = cursor.peek();
   if (direction == 'R' || direction == 'T') {
@@ -326,10 +369,12 @@ char* put_decimal(char* out, std::uint64_t value, int min_digits) {
     reversed[static_cast<std::size_t>(n++)] = static_cast<char>('0' + value % 10);
     value /= 10;
   } while (value != 0);
-  while (n < min_digits)
+  while (n < min_digits) {
     reversed[static_cast<std::size_t>(n++)] = '0';
-  while (n > 0)
+  }
+  while (n > 0) {
     *out++ = reversed[static_cast<std::size_t>(--n)];
+  }
   return out;
 }
 
@@ -338,7 +383,9 @@ char* put_decimal(char* out, std::uint64_t value, int min_digits) {
 std::size_t format_candump_line(const CanFrame& frame, std::string_view interface,
                                 std::span<char> out, CandumpTimestampDigits digits,
                                 CandumpDirection direction) {
-  if (out.size() < kCandumpMaxLineLengthWithoutInterface + interface.size()) return 0;
+  if (out.size() < kCandumpMaxLineLengthWithoutInterface + interface.size()) {
+    return 0;
+  }
   char* p = out.data();
   const std::int64_t timestamp_ns = std::max<std::int64_t>(frame.timestamp_ns, 0);
   const auto ns = static_cast<std::uint64_t>(timestamp_ns);
@@ -365,13 +412,19 @@ std::size_t format_candump_line(const CanFrame& frame, std::string_view interfac
   if (frame.is_fd()) {
     *p++ = '#';
     std::uint8_t fd_flags = 0;
-    if (frame.has(CanFlag::kBrs)) fd_flags |= kFdFlagBrs;
-    if (frame.has(CanFlag::kEsi)) fd_flags |= kFdFlagEsi;
+    if (frame.has(CanFlag::kBrs)) {
+      fd_flags |= kFdFlagBrs;
+    }
+    if (frame.has(CanFlag::kEsi)) {
+      fd_flags |= kFdFlagEsi;
+    }
     *p++ = kHexDigits[fd_flags];
   }
   if (frame.is_rtr() && !frame.is_fd()) {
     *p++ = 'R';
-    if (frame.length > 0U) *p++ = static_cast<char>('0' + std::min<std::uint8_t>(frame.length, 8));
+    if (frame.length > 0U) {
+      *p++ = static_cast<char>('0' + std::min<std::uint8_t>(frame.length, 8));
+    }
   } else {
     const std::size_t length =
         std::min<std::size_t>(frame.length, frame.is_fd() ? kFdMaxLength : kClassicMaxLength);
@@ -392,20 +445,26 @@ CandumpReader::CandumpReader(std::istream& input, std::size_t buffer_bytes)
     : input_(&input), buffer_(std::max<std::size_t>(buffer_bytes, 256)) {}
 
 bool CandumpReader::refill() {
-  if (eof_) return false;
+  if (eof_) {
+    return false;
+  }
   // Keep the partial line at the front, fill the rest.
   if (begin_ > 0) {
     std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
     end_ -= begin_;
     begin_ = 0;
   }
-  if (end_ == buffer_.size()) return false;
+  if (end_ == buffer_.size()) {
+    return false;
+  }
   input_->read(buffer_.data() + end_, static_cast<std::streamsize>(buffer_.size() - end_));
   const auto got = static_cast<std::size_t>(input_->gcount());
   end_ += got;
   if (!*input_) {
     eof_ = true;
-    if (input_->bad()) io_failed_ = true;
+    if (input_->bad()) {
+      io_failed_ = true;
+    }
   }
   return got > 0;
 }
@@ -428,7 +487,9 @@ bool CandumpReader::next_line(std::string_view& line) {
              "line longer than the read buffer");
       begin_ = end_;
       for (;;) {
-        if (!refill()) return false;
+        if (!refill()) {
+          return false;
+        }
         const auto* rest = static_cast<const char*>(std::memchr(buffer_.data(), '\n', end_));
         if (rest != nullptr) {
           begin_ = static_cast<std::size_t>(rest - buffer_.data()) + 1;
@@ -439,7 +500,9 @@ bool CandumpReader::next_line(std::string_view& line) {
       continue;
     }
     if (!refill()) {
-      if (begin_ == end_) return false;
+      if (begin_ == end_) {
+        return false;
+      }
       line = {buffer_.data() + begin_, end_ - begin_};  // last line without '\n'
       begin_ = end_;
       ++line_number_;
@@ -475,11 +538,17 @@ bool CandumpReader::next(CandumpRecord& record) {
 
 void CandumpReader::report(std::string_view line, std::size_t column, std::string_view reason) {
   ++error_count_;
-  if (!error_handler_ && errors_.size() >= kMaxKeptErrors) return;
+  if (!error_handler_ && errors_.size() >= kMaxKeptErrors) {
+    return;
+  }
   CandumpError error{line_number_, column, std::string(reason),
                      std::string(line.substr(0, kErrorLineExcerpt))};
-  if (error_handler_) error_handler_(error);
-  if (errors_.size() < kMaxKeptErrors) errors_.push_back(std::move(error));
+  if (error_handler_) {
+    error_handler_(error);
+  }
+  if (errors_.size() < kMaxKeptErrors) {
+    errors_.push_back(std::move(error));
+  }
 }
 
 bool CandumpWriter::write(const CanFrame& frame, std::string_view interface,

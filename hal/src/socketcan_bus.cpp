@@ -22,10 +22,14 @@ namespace {
 
 // Our flags-free id and CanFlag bits <-> the kernel's can_id with EFF/RTR/ERR flag bits.
 canid_t to_kernel_id(const CanFrame& frame) {
-  if (frame.is_error()) return (frame.id & CAN_ERR_MASK) | CAN_ERR_FLAG;
+  if (frame.is_error()) {
+    return (frame.id & CAN_ERR_MASK) | CAN_ERR_FLAG;
+  }
   canid_t id =
       frame.is_extended() ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (frame.id & CAN_SFF_MASK);
-  if (frame.is_rtr()) id |= CAN_RTR_FLAG;
+  if (frame.is_rtr()) {
+    id |= CAN_RTR_FLAG;
+  }
   return id;
 }
 
@@ -42,7 +46,9 @@ void from_kernel_id(canid_t kernel_id, CanFrame& frame) {
   } else {
     frame.id = kernel_id & CAN_SFF_MASK;
   }
-  if ((kernel_id & CAN_RTR_FLAG) != 0U) frame.set(CanFlag::kRtr);
+  if ((kernel_id & CAN_RTR_FLAG) != 0U) {
+    frame.set(CanFlag::kRtr);
+  }
 }
 
 std::string errno_text(int error_number) {
@@ -56,7 +62,9 @@ SocketCanBus::~SocketCanBus() {
 }
 
 void SocketCanBus::close() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    ::close(fd_);
+  }
   fd_ = -1;
   fd_enabled_ = false;
 }
@@ -138,7 +146,9 @@ OpenStatus SocketCanBus::open(std::string_view interface, const SocketCanOptions
 
   const auto set_option = [this](int level, int name, const void* value, socklen_t size,
                                  std::string_view what) {
-    if (::setsockopt(fd_, level, name, value, size) == 0) return true;
+    if (::setsockopt(fd_, level, name, value, size) == 0) {
+      return true;
+    }
     const int error_number = errno;
     set_error(std::string("setsockopt ") + std::string(what) + " failed", error_number);
     return false;
@@ -183,16 +193,24 @@ SendStatus SocketCanBus::send(const CanFrame& frame) {
     set_error("send on a closed bus", 0);
     return SendStatus::kIoError;
   }
-  if (frame.check() != CanFrameError::kOk) return SendStatus::kInvalidFrame;
-  if (frame.is_fd() && !fd_enabled_) return SendStatus::kFdNotSupported;
+  if (frame.check() != CanFrameError::kOk) {
+    return SendStatus::kInvalidFrame;
+  }
+  if (frame.is_fd() && !fd_enabled_) {
+    return SendStatus::kFdNotSupported;
+  }
 
   canfd_frame kernel_frame{};
   kernel_frame.can_id = to_kernel_id(frame);
   kernel_frame.len = frame.length;
   if (frame.is_fd()) {
     kernel_frame.flags = CANFD_FDF;
-    if (frame.has(CanFlag::kBrs)) kernel_frame.flags |= CANFD_BRS;
-    if (frame.has(CanFlag::kEsi)) kernel_frame.flags |= CANFD_ESI;
+    if (frame.has(CanFlag::kBrs)) {
+      kernel_frame.flags |= CANFD_BRS;
+    }
+    if (frame.has(CanFlag::kEsi)) {
+      kernel_frame.flags |= CANFD_ESI;
+    }
   }
   const auto payload = frame.payload();
   std::copy(payload.begin(), payload.end(), std::begin(kernel_frame.data));
@@ -205,7 +223,9 @@ SendStatus SocketCanBus::send(const CanFrame& frame) {
       return SendStatus::kSent;
     }
     const int error_number = written < 0 ? errno : EIO;
-    if (error_number == EINTR) continue;
+    if (error_number == EINTR) {
+      continue;
+    }
     if (error_number == ENOBUFS || error_number == EAGAIN) {
       if (attempt >= options_.max_send_retries) {
         ++counters_.tx_dropped;
@@ -253,7 +273,9 @@ ReceiveStatus SocketCanBus::receive(CanFrame& frame) {
   } while (received < 0 && errno == EINTR);
   if (received < 0) {
     const int error_number = errno;
-    if (error_number == EAGAIN || error_number == EWOULDBLOCK) return ReceiveStatus::kEmpty;
+    if (error_number == EAGAIN || error_number == EWOULDBLOCK) {
+      return ReceiveStatus::kEmpty;
+    }
     set_error("recvmsg failed", error_number);
     return ReceiveStatus::kIoError;
   }
@@ -267,7 +289,9 @@ ReceiveStatus SocketCanBus::receive(CanFrame& frame) {
   bool have_timestamp = false;
   for (cmsghdr* header = CMSG_FIRSTHDR(&message); header != nullptr;
        header = CMSG_NXTHDR(&message, header)) {
-    if (header->cmsg_level != SOL_SOCKET) continue;
+    if (header->cmsg_level != SOL_SOCKET) {
+      continue;
+    }
     if (header->cmsg_type == SCM_TIMESTAMPNS) {
       timespec stamp{};
       std::memcpy(&stamp, CMSG_DATA(header), sizeof stamp);
@@ -297,14 +321,18 @@ ReceiveStatus SocketCanBus::receive(CanFrame& frame) {
   } else {
     frame.length = std::min<std::uint8_t>(kernel_frame.len, kClassicMaxLength);
   }
-  if (!frame.is_rtr()) std::copy_n(std::begin(kernel_frame.data), frame.length, frame.data.begin());
+  if (!frame.is_rtr()) {
+    std::copy_n(std::begin(kernel_frame.data), frame.length, frame.data.begin());
+  }
   tracker_.apply(frame);
   ++counters_.rx_frames;
   return ReceiveStatus::kReceived;
 }
 
 FilterStatus SocketCanBus::set_filters(std::span<const CanFilter> filters) {
-  if (filters.size() > kMaxCanFilters) return FilterStatus::kTooManyFilters;
+  if (filters.size() > kMaxCanFilters) {
+    return FilterStatus::kTooManyFilters;
+  }
   if (fd_ < 0) {
     set_error("set_filters on a closed bus", 0);
     return FilterStatus::kIoError;
@@ -316,9 +344,13 @@ FilterStatus SocketCanBus::set_filters(std::span<const CanFilter> filters) {
     canid_t mask = filter.id_mask & CAN_EFF_MASK;
     if (filter.format != FrameFormat::kAny) {
       mask |= CAN_EFF_FLAG;
-      if (filter.format == FrameFormat::kExtended) id |= CAN_EFF_FLAG;
+      if (filter.format == FrameFormat::kExtended) {
+        id |= CAN_EFF_FLAG;
+      }
     }
-    if (filter.inverted) id |= CAN_INV_FILTER;
+    if (filter.inverted) {
+      id |= CAN_INV_FILTER;
+    }
     kernel_filters[i] = can_filter{id, mask};
   }
   const auto size = static_cast<socklen_t>(filters.size() * sizeof(can_filter));

@@ -39,7 +39,9 @@ class BusStateTracker {
   // order of the checks matters: bus-off outranks a restart reported in the same frame,
   // a restart outranks controller details, passive outranks warning.
   constexpr void apply(const CanFrame& frame) {
-    if (!frame.is_error()) return;
+    if (!frame.is_error()) {
+      return;
+    }
     ++error_frames_;
     const std::uint32_t error_class = frame.id;
     if ((error_class & can_error::kCounters) != 0U) {
@@ -64,7 +66,9 @@ class BusStateTracker {
       ++restarts_;
     }
     if ((error_class & can_error::kBusOff) != 0U) {
-      if (state_ != BusState::kBusOff) ++bus_off_events_;
+      if (state_ != BusState::kBusOff) {
+        ++bus_off_events_;
+      }
       state_ = BusState::kBusOff;
     }
   }

@@ -2,6 +2,7 @@
 // format as a field instead of flag bits in the id. Firmware-clean.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -40,11 +41,11 @@ struct CanFilter {
 // Whether `frame` passes a filter list under the CanBus contract.
 [[nodiscard]] constexpr bool passes_filters(std::span<const CanFilter> filters,
                                             const CanFrame& frame) {
-  if (frame.is_error()) return true;
-  for (const CanFilter& filter : filters) {
-    if (filter.matches(frame)) return true;
+  if (frame.is_error()) {
+    return true;
   }
-  return false;
+  return std::ranges::any_of(filters,
+                             [&frame](const CanFilter& filter) { return filter.matches(frame); });
 }
 
 }  // namespace flyshift::hal

@@ -65,10 +65,13 @@ inline constexpr std::uint8_t kCtrlActive = 0x40U;  // back to error-active
 // Payload length to the smallest CAN FD DLC that holds it (a 13-byte payload goes out as
 // DLC 10 = 16 bytes, padded). Lengths above 64 map to DLC 15.
 [[nodiscard]] constexpr std::uint8_t fd_length_to_dlc(std::size_t length) {
-  if (length <= 8U) return static_cast<std::uint8_t>(length);
+  if (length <= 8U) {
+    return static_cast<std::uint8_t>(length);
+  }
   std::uint8_t dlc = 9;
-  while (dlc < 15U && fd_dlc_to_length(dlc) < length)
+  while (dlc < 15U && fd_dlc_to_length(dlc) < length) {
     ++dlc;
+  }
   return dlc;
 }
 
@@ -118,26 +121,41 @@ struct CanFrame {
   // when the bytes do not fit this frame kind (more than 8 classic, more than 64 FD).
   [[nodiscard]] constexpr bool set_payload(std::span<const std::uint8_t> bytes) {
     const std::size_t max_length = is_fd() ? kFdMaxLength : kClassicMaxLength;
-    if (bytes.size() > max_length) return false;
-    for (std::size_t i = 0; i < bytes.size(); ++i)
+    if (bytes.size() > max_length) {
+      return false;
+    }
+    for (std::size_t i = 0; i < bytes.size(); ++i) {
       data[i] = bytes[i];
+    }
     length = static_cast<std::uint8_t>(bytes.size());
     return true;
   }
 
   [[nodiscard]] constexpr CanFrameError check() const {
     if (is_error()) {
-      if (id > can_error::kMask) return CanFrameError::kIdTooLarge;
+      if (id > can_error::kMask) {
+        return CanFrameError::kIdTooLarge;
+      }
     } else if (id > (is_extended() ? kExtendedIdMask : kStandardIdMask)) {
       return CanFrameError::kIdTooLarge;
     }
     if (is_fd()) {
-      if (is_rtr()) return CanFrameError::kRtrWithFd;
-      if (length > kFdMaxLength) return CanFrameError::kLengthTooLarge;
-      if (!is_valid_fd_length(length)) return CanFrameError::kInvalidFdLength;
+      if (is_rtr()) {
+        return CanFrameError::kRtrWithFd;
+      }
+      if (length > kFdMaxLength) {
+        return CanFrameError::kLengthTooLarge;
+      }
+      if (!is_valid_fd_length(length)) {
+        return CanFrameError::kInvalidFdLength;
+      }
     } else {
-      if (has(CanFlag::kBrs) || has(CanFlag::kEsi)) return CanFrameError::kFdFlagsOnClassic;
-      if (length > kClassicMaxLength) return CanFrameError::kLengthTooLarge;
+      if (has(CanFlag::kBrs) || has(CanFlag::kEsi)) {
+        return CanFrameError::kFdFlagsOnClassic;
+      }
+      if (length > kClassicMaxLength) {
+        return CanFrameError::kLengthTooLarge;
+      }
     }
     return CanFrameError::kOk;
   }
@@ -145,11 +163,15 @@ struct CanFrame {
   // Same frame on the wire: id, flags, length and payload bytes; the timestamp and bytes
   // beyond `length` do not count.
   [[nodiscard]] constexpr bool same_content(const CanFrame& other) const {
-    if (id != other.id || flags != other.flags || length != other.length) return false;
+    if (id != other.id || flags != other.flags || length != other.length) {
+      return false;
+    }
     const auto mine = payload();
     const auto theirs = other.payload();
     for (std::size_t i = 0; i < mine.size(); ++i) {
-      if (mine[i] != theirs[i]) return false;
+      if (mine[i] != theirs[i]) {
+        return false;
+      }
     }
     return true;
   }

@@ -42,7 +42,9 @@ class SimulatedClock final : public Clock {
 
   // Moves time to `time_ns`; refuses to go back.
   [[nodiscard]] bool advance_to_ns(std::int64_t time_ns) {
-    if (time_ns < now_ns_) return false;
+    if (time_ns < now_ns_) {
+      return false;
+    }
     now_ns_ = time_ns;
     return true;
   }

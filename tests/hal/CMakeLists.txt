@@ -1,0 +1,18 @@
+# Unit tests of hal/: frame helpers, filters, bus-state decoding, clocks, MemoryBus and the
+# candump log reader/writer. No kernel CAN needed (the SocketCAN tests are in tests/vcan).
+add_executable(flyshift-test-hal
+  can_frame_test.cpp
+  can_filter_test.cpp
+  bus_state_test.cpp
+  clock_test.cpp
+  memory_bus_test.cpp
+  candump_log_test.cpp)
+target_link_libraries(flyshift-test-hal PRIVATE
+  flyshift::hal flyshift::hal_log flyshift::warnings GTest::gtest_main)
+if(TARGET flyshift::hal_linux)
+  target_sources(flyshift-test-hal PRIVATE host_clock_test.cpp)
+  target_link_libraries(flyshift-test-hal PRIVATE flyshift::hal_linux)
+endif()
+target_compile_definitions(flyshift-test-hal PRIVATE
+  FLYSHIFT_ICSIM_LOG="${CMAKE_SOURCE_DIR}/../shared/can-logs/icsim/sample-can.log")
+gtest_discover_tests(flyshift-test-hal PROPERTIES LABELS "unit;hal")
