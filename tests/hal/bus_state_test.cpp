@@ -7,12 +7,18 @@
 namespace flyshift::hal {
 namespace {
 
-CanFrame error_frame(std::uint32_t error_class, std::uint8_t controller_detail = 0) {
+CanFrame error_frame(std::uint32_t error_class) {
   CanFrame frame;
   frame.set(CanFlag::kError);
   frame.id = error_class;
   frame.length = 8;
-  frame.data[1] = controller_detail;
+  return frame;
+}
+
+// A controller-problem error frame with its detail byte (data[1]).
+CanFrame controller_frame(std::uint8_t detail) {
+  CanFrame frame = error_frame(can_error::kController);
+  frame.data[1] = detail;
   return frame;
 }
 
@@ -25,9 +31,9 @@ TEST(BusStateTracker, StartsErrorActiveAndIgnoresDataFrames) {
 
 TEST(BusStateTracker, FollowsTheControllerThroughWarningPassiveBusOffAndRestart) {
   BusStateTracker tracker;
-  tracker.apply(error_frame(can_error::kController, can_error::kCtrlTxWarning));
+  tracker.apply(controller_frame(can_error::kCtrlTxWarning));
   EXPECT_EQ(tracker.state(), BusState::kErrorWarning);
-  tracker.apply(error_frame(can_error::kController, can_error::kCtrlRxPassive));
+  tracker.apply(controller_frame(can_error::kCtrlRxPassive));
   EXPECT_EQ(tracker.state(), BusState::kErrorPassive);
   tracker.apply(error_frame(can_error::kBusOff));
   EXPECT_EQ(tracker.state(), BusState::kBusOff);
@@ -36,22 +42,21 @@ TEST(BusStateTracker, FollowsTheControllerThroughWarningPassiveBusOffAndRestart)
   tracker.apply(error_frame(can_error::kRestarted));
   EXPECT_EQ(tracker.state(), BusState::kRestarted);
   EXPECT_EQ(tracker.restarts(), 1U);
-  tracker.apply(error_frame(can_error::kController, can_error::kCtrlActive));
+  tracker.apply(controller_frame(can_error::kCtrlActive));
   EXPECT_EQ(tracker.state(), BusState::kErrorActive);
   EXPECT_EQ(tracker.error_frames(), 6U);
 }
 
 TEST(BusStateTracker, PassiveOutranksWarningInOneFrame) {
   BusStateTracker tracker;
-  tracker.apply(
-      error_frame(can_error::kController, can_error::kCtrlRxWarning | can_error::kCtrlTxPassive));
+  tracker.apply(controller_frame(can_error::kCtrlRxWarning | can_error::kCtrlTxPassive));
   EXPECT_EQ(tracker.state(), BusState::kErrorPassive);
 }
 
 TEST(BusStateTracker, CountsOverflowsAndKeepsErrorCounters) {
   BusStateTracker tracker;
-  CanFrame frame =
-      error_frame(can_error::kController | can_error::kCounters, can_error::kCtrlRxOverflow);
+  CanFrame frame = controller_frame(can_error::kCtrlRxOverflow);
+  frame.id |= can_error::kCounters;
   frame.data[6] = 97;
   frame.data[7] = 3;
   tracker.apply(frame);

@@ -189,8 +189,9 @@ TEST(CandumpFormat, RefusesATooSmallBuffer) {
 std::vector<CanFrame> every_kind_of_frame() {
   std::vector<CanFrame> frames;
   std::array<std::uint8_t, 64> bytes{};
-  for (std::size_t i = 0; i < bytes.size(); ++i)
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
     bytes[i] = static_cast<std::uint8_t>(i * 37);
+  }
   for (std::size_t n = 0; n <= 8; ++n) {
     frames.push_back(
         CanFrame::classic(0x100 + static_cast<std::uint32_t>(n), std::span(bytes).first(n)));
@@ -216,8 +217,9 @@ std::vector<CanFrame> every_kind_of_frame() {
   error.data[6] = 130;
   frames.push_back(error);
   std::int64_t t = 1'700'000'000'000'000'000;
-  for (CanFrame& frame : frames)
+  for (CanFrame& frame : frames) {
     frame.timestamp_ns = (t += 1'001'000);
+  }
   return frames;
 }
 
@@ -227,8 +229,9 @@ TEST(CandumpLog, WriterAndReaderRoundTripEveryKindOfFrame) {
     const std::vector<CanFrame> frames = every_kind_of_frame();
     std::stringstream log;
     CandumpWriter writer(log, digits);
-    for (const CanFrame& frame : frames)
+    for (const CanFrame& frame : frames) {
       ASSERT_TRUE(writer.write(frame, "vcan0"));
+    }
     CandumpReader reader(log);
     CandumpRecord record;
     for (const CanFrame& expected : frames) {
@@ -278,8 +281,9 @@ TEST(CandumpLog, ReaderSkipsMalformedLinesAndReportsTheirNumbers) {
 
 TEST(CandumpLog, SmallBufferSplitsLinesAnywhereAndSkipsOverlongOnes) {
   std::string text;
-  for (int i = 0; i < 200; ++i)
+  for (int i = 0; i < 200; ++i) {
     text += "(1.000000) can0 123#1122334455667788\n";
+  }
   text += std::string(1000, 'x') + "\n";
   text += "(2.000000) can0 456#99\n";
   std::istringstream log(text);
@@ -300,8 +304,9 @@ TEST(CandumpLog, SmallBufferSplitsLinesAnywhereAndSkipsOverlongOnes) {
 
 TEST(CandumpLog, KeepsOnlyTheFirstErrorsButCountsThemAll) {
   std::string text;
-  for (int i = 0; i < 500; ++i)
+  for (int i = 0; i < 500; ++i) {
     text += "bad\n";
+  }
   std::istringstream log(text);
   CandumpReader reader(log);
   CandumpRecord record;
@@ -340,8 +345,9 @@ TEST(CandumpLog, IcsimRecordingRewritesByteForByte) {
   std::ostringstream output;
   CandumpWriter writer(output);
   CandumpRecord record;
-  while (reader.next(record))
+  while (reader.next(record)) {
     ASSERT_TRUE(writer.write(record.frame, record.interface));
+  }
   EXPECT_EQ(output.str(), text);
 }
 

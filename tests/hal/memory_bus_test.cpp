@@ -111,8 +111,9 @@ TEST(MemoryBus, CarriesFdFrames) {
   StaticMemoryBusNode<2> a(bus);
   StaticMemoryBusNode<2> b(bus);
   std::array<std::uint8_t, 64> bytes{};
-  for (std::size_t i = 0; i < bytes.size(); ++i)
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
     bytes[i] = static_cast<std::uint8_t>(i);
+  }
   const CanFrame sent = CanFrame::fd(0x1234567, bytes, true, true);
   ASSERT_EQ(a.send(sent), SendStatus::kSent);
   CanFrame got;
