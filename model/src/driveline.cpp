@@ -146,14 +146,15 @@ Driveline::Derivative Driveline::derivative(const Eigen::Vector3d& w, double T_e
   d.L_f_nm = q.spin_loss_nm(d.w_f_rad_s);
   d.T_l_nm = road_load_.torque_nm(w(2));
   const double ratio = constrained_ratio();
+  const TopologyCache& topology = topology_for(ratio, f.clutch_locked);
   if (ratio > 0.0) {
     if (f.clutch_locked) {  // eq. 26
       const double w_l_dot =
-          q.locked_torque_nm(ratio, T_e_nm, d.T_l_nm, d.L_f_nm) / q.locked_inertia_kg_m2(ratio);
+          q.locked_torque_nm(ratio, T_e_nm, d.T_l_nm, d.L_f_nm) * topology.inverse_locked_inertia;
       d.w_dot << ratio * w_l_dot, ratio * w_l_dot, w_l_dot;
       d.locked_clutch_torque_nm = q.locked_clutch_torque_nm(ratio, T_e_nm, d.L_f_nm, w_l_dot);
     } else {  // M w' = b, eqs. 11-20
-      const Eigen::Vector2d x = q.slipping_mass_matrix(ratio).inverse() *
+      const Eigen::Vector2d x = topology.inverse_mass_matrix *
                                 q.slipping_forces(ratio, T_e_nm, f.T_cl_nm, d.T_l_nm, d.L_f_nm);
       d.w_dot << x(0), ratio * x(1), x(1);
     }
@@ -161,20 +162,34 @@ Driveline::Derivative Driveline::derivative(const Eigen::Vector3d& w, double T_e
   }
   // Neutral: the synchroniser's torque T_syn acts on the primary shaft, and its reaction
   // tau_sync T_syn on the secondary shaft (an extra load there).
-  Eigen::Matrix2d M = q.slipping_mass_matrix(0.0);
   const double T_l_total = d.T_l_nm + tau_sync_ * f.T_syn_nm;
   if (f.clutch_locked) {  // primary shaft turns with the engine
-    M(0, 0) += q.J_p;
-    const Eigen::Vector2d x =
-        M.inverse() * q.slipping_forces(0.0, T_e_nm + f.T_syn_nm, 0.0, T_l_total, d.L_f_nm);
+    const Eigen::Vector2d x = topology.inverse_mass_matrix *
+                              q.slipping_forces(0.0, T_e_nm + f.T_syn_nm, 0.0, T_l_total, d.L_f_nm);
     d.w_dot << x(0), x(0), x(1);
     d.locked_clutch_torque_nm = q.J_p * x(0) - f.T_syn_nm;  // primary row: J_p w_p' = T_cl + T_syn
   } else {
-    const Eigen::Vector2d x =
-        M.inverse() * q.slipping_forces(0.0, T_e_nm, f.T_cl_nm, T_l_total, d.L_f_nm);
+    const Eigen::Vector2d x = topology.inverse_mass_matrix *
+                              q.slipping_forces(0.0, T_e_nm, f.T_cl_nm, T_l_total, d.L_f_nm);
     d.w_dot << x(0), (f.T_cl_nm + f.T_syn_nm) / q.J_p, x(1);
   }
   return d;
+}
+
+const Driveline::TopologyCache& Driveline::topology_for(double ratio, bool clutch_locked) const {
+  // The mass matrix depends only on the topology, which changes a few times per shift:
+  // invert it then, not at every evaluation.
+  if (!topology_.valid || topology_.ratio != ratio || topology_.clutch_locked != clutch_locked) {
+    const auto& q = equations_;
+    topology_.valid = true;
+    topology_.ratio = ratio;
+    topology_.clutch_locked = clutch_locked;
+    Eigen::Matrix2d M = q.slipping_mass_matrix(ratio);
+    if (ratio == 0.0 && clutch_locked) M(0, 0) += q.J_p;  // neutral: primary on the engine
+    topology_.inverse_mass_matrix = M.inverse();
+    topology_.inverse_locked_inertia = ratio > 0.0 ? 1.0 / q.locked_inertia_kg_m2(ratio) : 0.0;
+  }
+  return topology_;
 }
 
 Driveline::Increment Driveline::integrate(const Eigen::Vector3d& w0, double T_e_nm,
@@ -188,8 +203,8 @@ Driveline::Increment Driveline::integrate(const Eigen::Vector3d& w0, double T_e_
     // Lock-up keeps w_e = w_p exactly; Heun preserves it, this removes round-off drift.
     inc.w(1) = inc.w(0);
   }
-  const Derivative d_end = derivative(inc.w, T_e_nm, f);
-
+  // Energies by the trapezoidal rule; the speed-dependent powers are taken at the
+  // predictor's end point, which Heun's corrector already paid for.
   const double slip0 = w0(0) - w0(1);
   const double slip1 = inc.w(0) - inc.w(1);
   const double sync0 = tau_sync_ * w0(2) - w0(1);
@@ -197,12 +212,11 @@ Driveline::Increment Driveline::integrate(const Eigen::Vector3d& w0, double T_e_
   inc.energy.engine_work_j = T_e_nm * 0.5 * (w0(0) + inc.w(0)) * h;
   inc.energy.clutch_loss_j = f.T_cl_nm * 0.5 * (slip0 + slip1) * h;
   inc.energy.synchroniser_loss_j = f.T_syn_nm * 0.5 * (sync0 + sync1) * h;
-  inc.energy.flywheel_loss_j =
-      0.5 * (d0.L_f_nm * d0.w_f_rad_s + d_end.L_f_nm * d_end.w_f_rad_s) * h;
-  inc.energy.road_load_work_j = 0.5 * (d0.T_l_nm * w0(2) + d_end.T_l_nm * inc.w(2)) * h;
-  inc.clutch_torque_nm = f.clutch_locked
-                             ? 0.5 * (d0.locked_clutch_torque_nm + d_end.locked_clutch_torque_nm)
-                             : f.T_cl_nm;
+  inc.energy.flywheel_loss_j = 0.5 * (d0.L_f_nm * d0.w_f_rad_s + d1.L_f_nm * d1.w_f_rad_s) * h;
+  inc.energy.road_load_work_j = 0.5 * (d0.T_l_nm * w0(2) + d1.T_l_nm * predicted(2)) * h;
+  inc.clutch_torque_nm =
+      f.clutch_locked ? 0.5 * (d0.locked_clutch_torque_nm + d1.locked_clutch_torque_nm)
+                      : f.T_cl_nm;
   return inc;
 }
 

@@ -24,7 +24,7 @@ double Plant::gear_ratio(int gear) const {
 }
 
 void Plant::reset(const InitialCondition& initial) {
-  t_s_ = 0.0;
+  step_count_ = 0;
   tvo_ = initial.tvo;
   const double w_l = kmh_to_m_s(initial.v_kmh) * configuration_.vehicle.final_drive_ratio /
                      configuration_.vehicle.wheel_radius_m;
@@ -58,14 +58,14 @@ const PlantOutput& Plant::step(const PlantInputs& inputs) {
   clutch_.step(inputs.clutch_capacity_command_nm);
   engine_.step(driveline_.speeds().w_e_rad_s, inputs.tvo, inputs.intervention);
   driveline_.step({engine_.state().torque_nm, clutch_.capacity_nm()}, configuration_.step_s);
-  t_s_ += configuration_.step_s;
+  ++step_count_;
   publish();
   return output_;
 }
 
 void Plant::publish() {
   PlantTruth& truth = output_.truth;
-  truth.t_s = t_s_;
+  truth.t_s = static_cast<double>(step_count_) * configuration_.step_s;
   truth.speeds = driveline_.speeds();
   truth.w_f_rad_s = driveline_.flywheel_speed_rad_s();
   truth.v_m_s = driveline_.road_load().vehicle_speed_m_s(truth.speeds.w_l_rad_s);

@@ -52,6 +52,7 @@ bool apply_parameter(model::PlantConfiguration& configuration, const std::string
 
 std::vector<std::string> parameter_names() {
   std::vector<std::string> names;
+  names.reserve(kParameters.size());
   for (const Named& parameter : kParameters)
     names.emplace_back(parameter.name);
   return names;

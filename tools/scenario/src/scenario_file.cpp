@@ -119,9 +119,10 @@ class TableReader {
   std::set<std::string> used_;
 };
 
-#define FLYSHIFT_TRY(expression)              \
-  if (auto problem = (expression); problem) { \
-    return *std::move(problem);               \
+// Early return of a located error; a function cannot return from its caller.
+#define FLYSHIFT_TRY(expression) /* NOLINT(cppcoreguidelines-macro-usage) */ \
+  if (auto problem = (expression); problem) {                                \
+    return *std::move(problem);                                              \
   }
 
 std::optional<InputError> read_driver(TableReader& r, model::ScriptedDriverParameters& d) {

@@ -1,6 +1,7 @@
 #include "flyshift/sim/manoeuvre_summary.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 
 #include "flyshift/model/units.hpp"
@@ -72,30 +73,30 @@ void SummaryRecorder::observe(const model::PlantOutput& output, const model::Pla
 
 std::string format_summary(const std::string& title, const ManoeuvreSummary& summary) {
   std::string text;
-  char line[256];
-  std::snprintf(line, sizeof line, "== %s ==\n", title.c_str());
-  text += line;
+  std::array<char, 256> line{};
+  std::snprintf(line.data(), line.size(), "== %s ==\n", title.c_str());
+  text += line.data();
   if (const auto t = summary.time_10_to_100_s(); t) {
-    std::snprintf(line, sizeof line, "  time 10 -> 100 km/h : %.2f s (%.2f s -> %.2f s)\n", *t,
-                  *summary.t_10_kmh_s, *summary.t_100_kmh_s);
+    std::snprintf(line.data(), line.size(), "  time 10 -> 100 km/h : %.2f s (%.2f s -> %.2f s)\n",
+                  *t, *summary.t_10_kmh_s, *summary.t_100_kmh_s);
   } else {
-    std::snprintf(line, sizeof line, "  time 10 -> 100 km/h : not reached\n");
+    std::snprintf(line.data(), line.size(), "  time 10 -> 100 km/h : not reached\n");
   }
-  text += line;
+  text += line.data();
   if (!summary.shifts.empty()) {
     text += "  shift   start_s  dur_s  a_before_m_s2  a_min_m_s2  clutch_energy_kJ\n";
   }
   for (const ShiftRecord& s : summary.shifts) {
-    std::snprintf(line, sizeof line, "  %d -> %d  %7.2f  %5.2f  %13.2f  %10.2f  %16.2f\n",
+    std::snprintf(line.data(), line.size(), "  %d -> %d  %7.2f  %5.2f  %13.2f  %10.2f  %16.2f\n",
                   s.from_gear, s.to_gear, s.start_s, s.end_s - s.start_s,
                   s.acceleration_before_m_s2, s.min_acceleration_m_s2, s.clutch_energy_j / 1000.0);
-    text += line;
+    text += line.data();
   }
-  std::snprintf(line, sizeof line,
+  std::snprintf(line.data(), line.size(),
                 "  clutch energy total : %.2f kJ; end: %.2f s, %.1f km/h, gear %d\n",
                 summary.clutch_energy_j / 1000.0, summary.final_time_s, summary.final_speed_kmh,
                 summary.final_gear);
-  text += line;
+  text += line.data();
   return text;
 }
 

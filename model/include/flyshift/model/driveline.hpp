@@ -144,6 +144,15 @@ class Driveline {
     double locked_clutch_torque_nm = 0.0;
   };
 
+  struct TopologyCache {
+    bool valid = false;
+    double ratio = 0.0;
+    bool clutch_locked = false;
+    Eigen::Matrix2d inverse_mass_matrix = Eigen::Matrix2d::Zero();
+    double inverse_locked_inertia = 0.0;
+  };
+
+  [[nodiscard]] const TopologyCache& topology_for(double ratio, bool clutch_locked) const;
   [[nodiscard]] Derivative derivative(const Eigen::Vector3d& w, double T_e_nm,
                                       const Frictions& frictions) const;
   [[nodiscard]] Frictions frictions(const Eigen::Vector3d& w, double capacity_nm) const;
@@ -165,6 +174,7 @@ class Driveline {
   double open_threshold_nm_ = 0.0;
   double synchroniser_torque_nm_ = 0.0;
   Eigen::Matrix3d mass_matrix_ = Eigen::Matrix3d::Zero();  // in (w_e, w_p, w_l)
+  mutable TopologyCache topology_{};
 
   DrivelineSpeeds speeds_{};
   ClutchState clutch_ = ClutchState::open;

@@ -89,7 +89,7 @@ class Plant {
   ClutchActuator clutch_;
   GearActuator gear_;
   Driveline driveline_;
-  double t_s_ = 0.0;
+  long long step_count_ = 0;  // time is step_count_ * step_s: no drift from summing steps
   double tvo_ = 0.0;
   PlantOutput output_{};
 };

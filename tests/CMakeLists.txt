@@ -1,0 +1,11 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_subdirectory(model)
+add_subdirectory(sim)
+add_subdirectory(lint)
+add_subdirectory(hal)
+add_subdirectory(vcan)
+if(FLYSHIFT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,2 @@
+add_subdirectory(hal)
+add_subdirectory(plant)
