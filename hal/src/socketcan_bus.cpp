@@ -55,6 +55,12 @@ std::string errno_text(int error_number) {
   return std::strerror(error_number);
 }
 
+// A wait of `duration_ns` (negative taken as 0) as the timespec ppoll and nanosleep want.
+timespec to_timespec(std::int64_t duration_ns) {
+  const std::int64_t ns = std::max<std::int64_t>(duration_ns, 0);
+  return timespec{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
+}
+
 }  // namespace
 
 SocketCanBus::~SocketCanBus() {
@@ -234,7 +240,7 @@ SendStatus SocketCanBus::send(const CanFrame& frame) {
       }
       ++counters_.tx_retries;
       pollfd writable{fd_, POLLOUT, 0};
-      const timespec wait{0, static_cast<long>(options_.retry_wait_ns)};
+      const timespec wait = to_timespec(options_.retry_wait_ns);
       (void)::ppoll(&writable, 1, &wait, nullptr);
       if (error_number == ENOBUFS) {
         // The device queue being full does not show in POLLOUT: wait the full slot.

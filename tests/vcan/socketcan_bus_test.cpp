@@ -180,6 +180,11 @@ class ErrorFrameInjector {
     if (fd_ >= 0) ::close(fd_);
   }
   [[nodiscard]] bool ready() const { return bound_; }
+  // Whether a frame is waiting on this socket (which has no CAN_RAW_ERR_FILTER).
+  [[nodiscard]] bool has_pending_frame() const {
+    can_frame frame{};
+    return ::recv(fd_, &frame, sizeof frame, MSG_DONTWAIT) > 0;
+  }
   [[nodiscard]] bool inject(canid_t error_class, std::array<std::uint8_t, 8> data = {}) const {
     can_frame frame{};
     frame.can_id = CAN_ERR_FLAG | error_class;
@@ -195,7 +200,9 @@ class ErrorFrameInjector {
 
 TEST_F(SocketCanBusTest, ErrorFramesAreDecodedIntoTheBusState) {
   const ErrorFrameInjector injector(vcan0());
+  const ErrorFrameInjector plain_listener(vcan0());
   ASSERT_TRUE(injector.ready());
+  ASSERT_TRUE(plain_listener.ready());
   // Data filters must not hide error frames.
   const std::array<CanFilter, 1> only_0x7{CanFilter::exact(0x7)};
   ASSERT_EQ(b_.set_filters(only_0x7), FilterStatus::kOk);
@@ -223,6 +230,8 @@ TEST_F(SocketCanBusTest, ErrorFramesAreDecodedIntoTheBusState) {
     EXPECT_TRUE(got.is_error());
     EXPECT_EQ(got.id, step.error_class);
     EXPECT_EQ(b_.state(), step.expected) << to_string(b_.state());
+    // b has it, so delivery is done: a socket that did not subscribe errors got nothing.
+    EXPECT_FALSE(plain_listener.has_pending_frame());
   }
   const BusCounters counters = b_.counters();
   EXPECT_EQ(counters.error_frames, steps.size());
