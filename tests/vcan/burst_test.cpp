@@ -40,7 +40,9 @@ struct Tally {
 
   void count(const CanFrame& frame) {
     const auto sequence = static_cast<std::int64_t>(sequence_of(frame));
-    if (sequence <= last_sequence || sequence >= kBurstFrames) ++out_of_order;
+    if (sequence <= last_sequence || sequence >= kBurstFrames) {
+      ++out_of_order;
+    }
     last_sequence = sequence;
     ++received;
   }
@@ -50,7 +52,9 @@ struct Tally {
 void drain(SocketCanBus& bus, Tally& tally) {
   CanFrame frame;
   while (bus.receive(frame) == ReceiveStatus::kReceived) {
-    if (frame.id == kBurstId) tally.count(frame);
+    if (frame.id == kBurstId) {
+      tally.count(frame);
+    }
   }
 }
 
@@ -109,7 +113,9 @@ TEST(Burst, ConcurrentReceiverAccountsForEveryFrame) {
   std::thread reader([&] {
     pollfd readable{receiver.native_handle(), POLLIN, 0};
     while (!burst_done.load(std::memory_order_acquire)) {
-      if (::poll(&readable, 1, 50) > 0) drain(receiver, tally);
+      if (::poll(&readable, 1, 50) > 0) {
+        drain(receiver, tally);
+      }
     }
     drain(receiver, tally);  // the sender has finished: what is not queued now was dropped
     drained.store(true, std::memory_order_release);

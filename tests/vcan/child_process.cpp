@@ -14,11 +14,18 @@ namespace flyshift::vcan_test {
 
 ChildProcess::ChildProcess(const std::vector<std::string>& argv) {
   std::array<int, 2> pipe_fds{-1, -1};
-  if (::pipe2(pipe_fds.data(), O_CLOEXEC) != 0) return;
+  if (::pipe2(pipe_fds.data(), O_CLOEXEC) != 0) {
+    return;
+  }
+  // execvp wants mutable strings: copies, made before fork.
+  std::vector<std::vector<char>> storage;
+  storage.reserve(argv.size());
   std::vector<char*> args;
   args.reserve(argv.size() + 1);
-  for (const std::string& arg : argv)
-    args.push_back(const_cast<char*>(arg.c_str()));
+  for (const std::string& arg : argv) {
+    storage.emplace_back(arg.c_str(), arg.c_str() + arg.size() + 1);
+    args.push_back(storage.back().data());
+  }
   args.push_back(nullptr);
   const pid_t pid = ::fork();
   if (pid == 0) {
@@ -42,7 +49,9 @@ ChildProcess::~ChildProcess() {
     kill();
     (void)wait();
   }
-  if (stdout_fd_ >= 0) ::close(stdout_fd_);
+  if (stdout_fd_ >= 0) {
+    ::close(stdout_fd_);
+  }
 }
 
 bool ChildProcess::read_line(std::string& line, int give_up_ms) {
@@ -53,11 +62,17 @@ bool ChildProcess::read_line(std::string& line, int give_up_ms) {
       pending_.erase(0, newline + 1);
       return true;
     }
-    if (stdout_fd_ < 0) return false;
+    if (stdout_fd_ < 0) {
+      return false;
+    }
     pollfd readable{stdout_fd_, POLLIN, 0};
     const int ready = ::poll(&readable, 1, give_up_ms);
-    if (ready < 0 && errno == EINTR) continue;
-    if (ready <= 0) return false;
+    if (ready < 0 && errno == EINTR) {
+      continue;
+    }
+    if (ready <= 0) {
+      return false;
+    }
     std::array<char, 4096> chunk{};
     const ssize_t got = ::read(stdout_fd_, chunk.data(), chunk.size());
     if (got <= 0) {
@@ -73,8 +88,12 @@ bool ChildProcess::read_line(std::string& line, int give_up_ms) {
 }
 
 int ChildProcess::wait() {
-  if (pid_ <= 0) return -1;
-  if (status_ >= 0) return status_;
+  if (pid_ <= 0) {
+    return -1;
+  }
+  if (status_ >= 0) {
+    return status_;
+  }
   int raw = 0;
   while (::waitpid(pid_, &raw, 0) < 0 && errno == EINTR) {
   }
@@ -82,13 +101,17 @@ int ChildProcess::wait() {
   return status_;
 }
 
-void ChildProcess::kill() {
-  if (pid_ > 0 && status_ < 0) ::kill(pid_, SIGTERM);
+void ChildProcess::kill() const {
+  if (pid_ > 0 && status_ < 0) {
+    ::kill(pid_, SIGTERM);
+  }
 }
 
 int run_command(const std::vector<std::string>& argv, std::string& output) {
   ChildProcess child(argv);
-  if (!child.started()) return -1;
+  if (!child.started()) {
+    return -1;
+  }
   std::string line;
   while (child.read_line(line, 60'000)) {
     output += line;

@@ -25,7 +25,7 @@ class ChildProcess {
   [[nodiscard]] bool read_line(std::string& line, int give_up_ms = 20'000);
   // Exit status (the code, or 128 + signal); waits for the child to end.
   [[nodiscard]] int wait();
-  void kill();
+  void kill() const;
 
  private:
   pid_t pid_ = -1;

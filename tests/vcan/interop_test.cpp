@@ -22,14 +22,17 @@ using vcan_test::vcan0;
 
 ReceiveStatus receive_waiting(SocketCanBus& bus, CanFrame& frame) {
   pollfd readable{bus.native_handle(), POLLIN, 0};
-  if (::poll(&readable, 1, 10'000) <= 0) return ReceiveStatus::kEmpty;
+  if (::poll(&readable, 1, 10'000) <= 0) {
+    return ReceiveStatus::kEmpty;
+  }
   return bus.receive(frame);
 }
 
 std::vector<CanFrame> test_frames() {
   std::array<std::uint8_t, 64> bytes{};
-  for (std::size_t i = 0; i < bytes.size(); ++i)
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
     bytes[i] = static_cast<std::uint8_t>(i * 7 + 1);
+  }
   return {CanFrame::classic(0x123, std::span(bytes).first(4)),
           CanFrame::classic(0x000, {}),
           CanFrame::classic(0x1ABCDEF0, std::span(bytes).first(8), true),
@@ -74,8 +77,9 @@ TEST(CanUtils, CandumpRecordsWhatSocketCanBusSends) {
   }
   ASSERT_TRUE(ready) << "candump never printed a frame";
   const std::vector<CanFrame> frames = test_frames();
-  for (const CanFrame& frame : frames)
+  for (const CanFrame& frame : frames) {
     ASSERT_EQ(bus.send(frame), SendStatus::kSent);
+  }
   std::size_t matched = 0;
   while (matched < frames.size() && candump.read_line(line)) {
     CanFrame parsed;
@@ -83,7 +87,9 @@ TEST(CanUtils, CandumpRecordsWhatSocketCanBusSends) {
     CandumpLineError error;
     ASSERT_EQ(parse_candump_line(line, parsed, info, error), CandumpLineKind::kFrame)
         << line << ": column " << error.column << ": " << error.reason;
-    if (parsed.id == 0x7F0 && !parsed.is_extended()) continue;  // a late probe
+    if (parsed.id == 0x7F0 && !parsed.is_extended()) {
+      continue;  // a late probe
+    }
     EXPECT_EQ(info.interface, vcan0());
     EXPECT_TRUE(parsed.same_content(frames[matched])) << line;
     ++matched;
@@ -95,9 +101,15 @@ TEST(CanUtils, CandumpRecordsWhatSocketCanBusSends) {
 std::string peer_text(const CanFrame& frame) {
   std::ostringstream text;
   text << std::uppercase << std::hex << frame.id << ':';
-  if (frame.is_extended()) text << 'x';
-  if (frame.is_fd()) text << 'f';
-  if (frame.has(CanFlag::kBrs)) text << 'b';
+  if (frame.is_extended()) {
+    text << 'x';
+  }
+  if (frame.is_fd()) {
+    text << 'f';
+  }
+  if (frame.has(CanFlag::kBrs)) {
+    text << 'b';
+  }
   if (frame.is_rtr()) {
     text << "r:" << std::dec << int{frame.length};
     return text.str();
@@ -121,8 +133,9 @@ TEST(PythonCan, ReceivesWhatSocketCanBusSends) {
   std::string line;
   ASSERT_TRUE(peer.read_line(line, 60'000)) << "python-can peer did not start";
   ASSERT_EQ(line, "ready");
-  for (const CanFrame& frame : frames)
+  for (const CanFrame& frame : frames) {
     ASSERT_EQ(bus.send(frame), SendStatus::kSent);
+  }
   for (const CanFrame& frame : frames) {
     ASSERT_TRUE(peer.read_line(line, 60'000));
     EXPECT_EQ(line, peer_text(frame));
@@ -136,8 +149,9 @@ TEST(PythonCan, SendsWhatSocketCanBusReceives) {
   const std::vector<CanFrame> frames = test_frames();
   std::vector<std::string> argv{vcan_test::kSystemPython, FLYSHIFT_PYTHON_CAN_PEER, "send",
                                 vcan0()};
-  for (const CanFrame& frame : frames)
+  for (const CanFrame& frame : frames) {
     argv.push_back(peer_text(frame));
+  }
   std::string output;
   ASSERT_EQ(vcan_test::run_command(argv, output), 0) << output;
   for (const CanFrame& frame : frames) {

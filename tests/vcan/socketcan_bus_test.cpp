@@ -11,6 +11,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -26,7 +27,9 @@ using vcan_test::vcan0;
 // Waits (poll, bounded so that a lost frame fails instead of hanging) for the next frame.
 ReceiveStatus receive_waiting(SocketCanBus& bus, CanFrame& frame, int give_up_ms = 10'000) {
   pollfd readable{bus.native_handle(), POLLIN, 0};
-  if (::poll(&readable, 1, give_up_ms) <= 0) return ReceiveStatus::kEmpty;
+  if (::poll(&readable, 1, give_up_ms) <= 0) {
+    return ReceiveStatus::kEmpty;
+  }
   return bus.receive(frame);
 }
 
@@ -62,8 +65,9 @@ TEST_F(SocketCanBusTest, ClassicFramesTravelBothWays) {
 TEST_F(SocketCanBusTest, FdFramesWithEveryLengthWhenTheMtuAllows) {
   ASSERT_TRUE(a_.supports_fd()) << "vcan MTU is not CANFD_MTU";
   std::array<std::uint8_t, 64> bytes{};
-  for (std::size_t i = 0; i < bytes.size(); ++i)
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
     bytes[i] = static_cast<std::uint8_t>(0xA0 + i);
+  }
   for (std::uint8_t dlc = 0; dlc < 16; ++dlc) {
     CanFrame sent = CanFrame::fd(0x300U + dlc, std::span(bytes).first(fd_dlc_to_length(dlc)),
                                  dlc % 2 == 0, dlc % 3 == 0);
@@ -118,12 +122,15 @@ TEST_F(SocketCanBusTest, KernelFiltersPassOnlyWhatMatches) {
       {CanFrame::classic(0x18FEF100, {}, true), true},
       {CanFrame::classic(0x300, {}), false},
       {CanFrame::remote(0x100, 2), true}};
-  for (const auto& [frame, _] : cases)
+  for (const auto& [frame, _] : cases) {
     ASSERT_EQ(a_.send(frame), SendStatus::kSent);
+  }
   ASSERT_EQ(a_.send(CanFrame::classic(0x100, {})), SendStatus::kSent);  // end marker
   std::vector<CanFrame> expected;
   for (const auto& [frame, passes] : cases) {
-    if (passes) expected.push_back(frame);
+    if (passes) {
+      expected.push_back(frame);
+    }
   }
   expected.push_back(CanFrame::classic(0x100, {}));
   for (const CanFrame& want : expected) {
@@ -164,8 +171,8 @@ TEST_F(SocketCanBusTest, EmptyFilterListReceivesNoDataFrames) {
 // it; data filters (CAN_RAW_FILTER) do not apply to it.
 class ErrorFrameInjector {
  public:
-  explicit ErrorFrameInjector(const std::string& interface) {
-    fd_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  explicit ErrorFrameInjector(const std::string& interface)
+      : fd_(::socket(PF_CAN, SOCK_RAW, CAN_RAW)) {
     sockaddr_can address{};
     address.can_family = AF_CAN;
     address.can_ifindex = static_cast<int>(::if_nametoindex(interface.c_str()));
@@ -177,7 +184,9 @@ class ErrorFrameInjector {
   ErrorFrameInjector(ErrorFrameInjector&&) = delete;
   ErrorFrameInjector& operator=(ErrorFrameInjector&&) = delete;
   ~ErrorFrameInjector() {
-    if (fd_ >= 0) ::close(fd_);
+    if (fd_ >= 0) {
+      ::close(fd_);
+    }
   }
   [[nodiscard]] bool ready() const { return bound_; }
   // Whether a frame is waiting on this socket (which has no CAN_RAW_ERR_FILTER).
@@ -189,7 +198,7 @@ class ErrorFrameInjector {
     can_frame frame{};
     frame.can_id = CAN_ERR_FLAG | error_class;
     frame.len = CAN_ERR_DLC;
-    std::memcpy(frame.data, data.data(), data.size());
+    std::copy(data.begin(), data.end(), std::begin(frame.data));
     return ::write(fd_, &frame, sizeof frame) == static_cast<ssize_t>(sizeof frame);
   }
 
