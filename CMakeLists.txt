@@ -19,6 +19,7 @@ add_subdirectory(hal)
 
 add_subdirectory(model)
 add_subdirectory(tools)
+add_subdirectory(can_dbc)
 
 if(FLYSHIFT_BUILD_TESTS)
   enable_testing()

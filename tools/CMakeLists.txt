@@ -1,3 +1,4 @@
 # Host programs. Each subfolder is one tool or one tool library.
 add_subdirectory(scenario)
 add_subdirectory(sim)
+add_subdirectory(dbc)
