@@ -215,8 +215,7 @@ Driveline::Increment Driveline::integrate(const Eigen::Vector3d& w0, double T_e_
   inc.energy.flywheel_loss_j = 0.5 * (d0.L_f_nm * d0.w_f_rad_s + d1.L_f_nm * d1.w_f_rad_s) * h;
   inc.energy.road_load_work_j = 0.5 * (d0.T_l_nm * w0(2) + d1.T_l_nm * predicted(2)) * h;
   inc.clutch_torque_nm =
-      f.clutch_locked ? 0.5 * (d0.locked_clutch_torque_nm + d1.locked_clutch_torque_nm)
-                      : f.T_cl_nm;
+      f.clutch_locked ? 0.5 * (d0.locked_clutch_torque_nm + d1.locked_clutch_torque_nm) : f.T_cl_nm;
   return inc;
 }
 

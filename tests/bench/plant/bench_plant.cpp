@@ -18,7 +18,8 @@ void BM_PlantStepLocked(benchmark::State& state) {
   in.gear_command = 2;
   for (auto _ : state) {
     benchmark::DoNotOptimize(plant.step(in).truth.speeds.w_l_rad_s);
-    if (plant.output().truth.speeds.w_e_rad_s > rpm_to_rad_s(5500.0)) plant.reset({40.0, 2, 0.7, 400.0});
+    if (plant.output().truth.speeds.w_e_rad_s > rpm_to_rad_s(5500.0))
+      plant.reset({40.0, 2, 0.7, 400.0});
   }
   state.SetItemsProcessed(state.iterations());
 }
@@ -33,7 +34,8 @@ void BM_PlantStepSlipping(benchmark::State& state) {
   in.gear_command = 2;
   for (auto _ : state) {
     benchmark::DoNotOptimize(plant.step(in).truth.speeds.w_l_rad_s);
-    if (plant.output().truth.speeds.w_e_rad_s > rpm_to_rad_s(5500.0)) plant.reset({40.0, 2, 0.7, 400.0});
+    if (plant.output().truth.speeds.w_e_rad_s > rpm_to_rad_s(5500.0))
+      plant.reset({40.0, 2, 0.7, 400.0});
   }
   state.SetItemsProcessed(state.iterations());
 }
@@ -55,8 +57,9 @@ void BM_UpshiftManoeuvre(benchmark::State& state) {
     plant.reset({10.0, 1, parameters.tvo, parameters.clutch_closed_capacity_nm});
     long long k = 0;
     while (plant.output().truth.v_m_s < kmh_to_m_s(125.0) && k < 600000) {
-      const DriverCommand command = driver.step(
-          static_cast<double>(k) * configuration.step_s, rad_s_to_rpm(plant.output().sensors.engine_speed_rad_s));
+      const DriverCommand command =
+          driver.step(static_cast<double>(k) * configuration.step_s,
+                      rad_s_to_rpm(plant.output().sensors.engine_speed_rad_s));
       PlantInputs in;
       in.tvo = command.tvo;
       in.clutch_capacity_command_nm = command.clutch_capacity_command_nm;
