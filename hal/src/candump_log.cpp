@@ -4,6 +4,7 @@
 #include <array>
 #include <cstring>
 #include <istream>
+#include <limits>
 #include <ostream>
 #include <utility>
 
@@ -15,6 +16,8 @@ constexpr std::uint8_t kNotHex = 0xFFU;
 constexpr std::uint8_t kFdFlagBrs = 0x1U;  // linux/can.h CANFD_BRS
 constexpr std::uint8_t kFdFlagEsi = 0x2U;  // linux/can.h CANFD_ESI
 constexpr std::size_t kErrorLineExcerpt = 200;
+constexpr std::int64_t kMaxTimestampSeconds =
+    (std::numeric_limits<std::int64_t>::max() - 999'999'999) / 1'000'000'000;
 
 constexpr std::array<std::uint8_t, 256> make_hex_table() {
   std::array<std::uint8_t, 256> table{};
@@ -83,11 +86,13 @@ bool parse_timestamp(Cursor& cursor, std::int64_t& timestamp_ns, CandumpLineErro
   std::int64_t seconds = 0;
   int second_digits = 0;
   while (is_digit(cursor.peek())) {
-    if (++second_digits > 11) {  // beyond year 5000; also keeps the ns value inside int64
-      (void)fail(error, cursor, "timestamp seconds too large");
+    ++second_digits;
+    seconds = seconds * 10 + (cursor.peek() - '0');
+    // Nanoseconds in an int64 reach to 2262-04-11: later stamps cannot be represented.
+    if (seconds > kMaxTimestampSeconds) {
+      (void)fail(error, cursor, "timestamp seconds too large (beyond the year 2262)");
       return false;
     }
-    seconds = seconds * 10 + (cursor.peek() - '0');
     cursor.advance();
   }
   if (second_digits == 0) {

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -121,6 +122,63 @@ TEST(CandumpLine, ReadsDropCountAndBlankLines) {
   EXPECT_EQ(parse("   \t\r").kind, CandumpLineKind::kBlank);
 }
 
+// Deterministic mutation of valid lines (a cheap stand-in for the fuzzer of a later issue):
+// the parser never reads out of bounds (ASan watches), every frame it accepts is a valid
+// CanFrame, and every error points inside the line or just past its end.
+TEST(CandumpLine, MutatedLinesNeverCrashAndAlwaysSayWhere) {
+  const std::vector<std::string> seeds = {
+      "(1436509052.249713) vcan0 123#11223344",
+      "(1700000000.123456789) can0 1ABCDEF0##5112233445566778899AABBCC R",
+      "(1.0) can0 20000080#0000000000000000",
+      "(1.0) can0 123#R5",
+      "(1.0) can0 123#1122334455667788_C",
+      "DROPCOUNT: dropped 5 CAN frames on 'vcan0' socket (total drops 12)"};
+  const std::string alphabet = "0123456789ABCDEFabcdef#.()_ RrTxD\t\r";
+  std::mt19937 random(20261212U);
+  std::size_t frames = 0;
+  std::size_t errors = 0;
+  for (int round = 0; round < 200'000; ++round) {
+    std::string line = seeds[random() % seeds.size()];
+    const int edits = 1 + static_cast<int>(random() % 3);
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t at = line.empty() ? 0 : random() % line.size();
+      const char c = alphabet[random() % alphabet.size()];
+      switch (random() % 4) {
+        case 0:
+          if (!line.empty()) {
+            line[at] = c;
+          }
+          break;
+        case 1:
+          line.insert(line.begin() + static_cast<std::ptrdiff_t>(at), c);
+          break;
+        case 2:
+          if (!line.empty()) {
+            line.erase(at, 1);
+          }
+          break;
+        default:
+          line.resize(at);  // truncation, as at the end of a cut log
+          break;
+      }
+    }
+    // The parser gets exactly the line's bytes, in a buffer of that size.
+    const std::vector<char> exact(line.begin(), line.end());
+    const Parsed p = parse(std::string_view(exact.data(), exact.size()));
+    if (p.kind == CandumpLineKind::kFrame) {
+      ++frames;
+      ASSERT_EQ(p.frame.check(), CanFrameError::kOk) << line;
+    } else if (p.kind == CandumpLineKind::kError) {
+      ++errors;
+      ASSERT_GE(p.error.column, 1U) << line;
+      ASSERT_LE(p.error.column, line.size() + 1) << line;
+      ASSERT_FALSE(std::string_view(p.error.reason).empty()) << line;
+    }
+  }
+  EXPECT_GT(frames, 1000U);  // the mutations reach both outcomes
+  EXPECT_GT(errors, 1000U);
+}
+
 struct BadLine {
   const char* line;
   std::size_t column;
@@ -146,6 +204,7 @@ TEST(CandumpLine, MalformedLinesSayWhereAndWhy) {
       {"(1.0) vcan0 123##", 18},                             // no flags nibble
       {"(1.0) vcan0 123#R9", 18},                            // RTR DLC 9
       {"(1.0) vcan0 123#00 X", 20},                          // junk after the frame
+      {"(9223372037.0) vcan0 123#00", 11},                   // beyond int64 nanoseconds
       {"(1.0) vcan0 123#00 R extra", 22},                    // junk after the direction
       {"(1.0) vcan0 123#0011_C", 21},                        // len8_dlc without 8 bytes
       {"DROPCOUNT: lost some", 12},
