@@ -17,6 +17,7 @@
 #include <cstring>
 #include <vector>
 
+#include "child_process.hpp"
 #include "vcan_environment.hpp"
 
 namespace flyshift::hal {
@@ -303,6 +304,29 @@ TEST(SocketCanBus, NonCanInterfaceAndBadNamesAreRefused) {
   EXPECT_EQ(bus.open("lo"), OpenStatus::kNotCanInterface) << bus.last_error();
   EXPECT_EQ(bus.open(""), OpenStatus::kBadInterfaceName);
   EXPECT_EQ(bus.open("a_name_longer_than_15"), OpenStatus::kBadInterfaceName);
+}
+
+// The interface going down under an open bus (a cable pulled, `ip link set down`): send()
+// says so instead of failing silently, and works again once the link is back. Each test
+// run has interfaces of its own (run-with-vcan), so this disturbs no other test.
+TEST(SocketCanBus, InterfaceGoingDownIsReportedAndRecovers) {
+  const std::string interface = vcan_test::vcan1();
+  SocketCanBus bus;
+  ASSERT_EQ(bus.open(interface), OpenStatus::kOk) << bus.last_error();
+  std::string output;
+  ASSERT_EQ(vcan_test::run_command({"ip", "link", "set", "down", interface}, output), 0) << output;
+  // The kernel leaves the socket one pending ENETDOWN, reported by the next call...
+  CanFrame frame;
+  EXPECT_EQ(bus.receive(frame), ReceiveStatus::kIoError);
+  EXPECT_NE(bus.last_error().find("Network is down"), std::string::npos) << bus.last_error();
+  // ...and every send() while the link is down is refused as such.
+  EXPECT_EQ(bus.send(CanFrame::classic(0x1, {})), SendStatus::kBusOff);
+  EXPECT_NE(bus.last_error().find(interface + ": interface down"), std::string::npos)
+      << bus.last_error();
+  EXPECT_EQ(bus.send(CanFrame::classic(0x1, {})), SendStatus::kBusOff);
+  ASSERT_EQ(vcan_test::run_command({"ip", "link", "set", "up", interface}, output), 0) << output;
+  EXPECT_EQ(bus.receive(frame), ReceiveStatus::kEmpty) << bus.last_error();
+  EXPECT_EQ(bus.send(CanFrame::classic(0x1, {})), SendStatus::kSent) << bus.last_error();
 }
 
 TEST(SocketCanBus, InterfacesAreSeparateBuses) {

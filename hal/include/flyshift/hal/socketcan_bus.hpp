@@ -19,6 +19,10 @@
 //   options.max_send_retries times, so one send() blocks at most
 //   max_send_retries * retry_wait_ns. Each retry counts in tx_retries; a frame still refused
 //   returns kTxBufferFull and counts in tx_dropped.
+// - The interface going down (ip link set down, a USB adapter pulled): the kernel leaves one
+//   pending ENETDOWN that the next receive() reports as kIoError ("Network is down");
+//   send() returns kBusOff while the link is down. The socket stays bound and works again
+//   once the link is up; nothing needs reopening.
 #pragma once
 
 #include <cstdint>
