@@ -1,2 +1,3 @@
 add_subdirectory(hal)
 add_subdirectory(plant)
+add_subdirectory(dbc)

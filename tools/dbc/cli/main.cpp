@@ -114,18 +114,36 @@ void append_double(std::string& out, double value) {
   if (error == std::errc{}) out.append(buffer.data(), end);
 }
 
+void append_unsigned(std::string& out, std::uint64_t value) {
+  std::array<char, 24> buffer{};
+  const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  if (error == std::errc{}) out.append(buffer.data(), end);
+}
+
+// seconds.microseconds, as candump writes it.
 void append_timestamp(std::string& out, std::int64_t timestamp_ns) {
-  std::array<char, 40> buffer{};
-  const int written = std::snprintf(buffer.data(), buffer.size(), "%lld.%06lld",
-                                    static_cast<long long>(timestamp_ns / 1000000000),
-                                    static_cast<long long>((timestamp_ns % 1000000000) / 1000));
-  out.append(buffer.data(), static_cast<std::size_t>(written));
+  const std::int64_t seconds = timestamp_ns / 1000000000;
+  const std::int64_t microseconds = (timestamp_ns % 1000000000) / 1000;
+  std::array<char, 24> buffer{};
+  const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), seconds);
+  if (error != std::errc{}) return;
+  out.append(buffer.data(), end);
+  out.push_back('.');
+  std::array<char, 6> fraction{'0', '0', '0', '0', '0', '0'};
+  std::int64_t rest = microseconds < 0 ? 0 : microseconds;
+  for (std::size_t k = fraction.size(); k-- > 0;) {
+    fraction[k] = static_cast<char>('0' + rest % 10);
+    rest /= 10;
+  }
+  out.append(fraction.data(), fraction.size());
 }
 
 void append_hex_id(std::string& out, std::uint32_t id, bool extended) {
-  std::array<char, 16> buffer{};
-  const int written = std::snprintf(buffer.data(), buffer.size(), extended ? "%08X" : "%03X", id);
-  out.append(buffer.data(), static_cast<std::size_t>(written));
+  constexpr std::string_view kDigits = "0123456789ABCDEF";
+  const int digits = extended ? 8 : 3;
+  for (int k = digits - 1; k >= 0; --k) {
+    out.push_back(kDigits[(id >> (4U * static_cast<unsigned>(k))) & 0xFU]);
+  }
 }
 
 void append_csv_text(std::string& out, std::string_view text) {
@@ -157,6 +175,7 @@ int run_decode(const std::string& file, const std::string& log_path, bool csv, b
               << '\n';
   });
   std::vector<dbc::DecodedSignal> signals;
+  std::string row_prefix;
   std::string out;
   out.reserve(1U << 16U);
   if (csv) out += "timestamp,interface,id,extended,message,signal,raw,physical,unit,label\n";
@@ -180,18 +199,21 @@ int run_decode(const std::string& file, const std::string& log_path, bool csv, b
     } else {
       const std::size_t missing = decoder.decode(*message, frame.payload(), signals);
       if (csv) {
+        // The columns before the signal are the same for every row of the frame.
+        row_prefix.clear();
+        append_timestamp(row_prefix, frame.timestamp_ns);
+        row_prefix.push_back(',');
+        row_prefix.append(record.interface);
+        row_prefix.push_back(',');
+        append_hex_id(row_prefix, frame.id, frame.is_extended());
+        row_prefix += frame.is_extended() ? ",1," : ",0,";
+        row_prefix += message->name;
+        row_prefix.push_back(',');
         for (const auto& s : signals) {
-          append_timestamp(out, frame.timestamp_ns);
-          out.push_back(',');
-          out.append(record.interface);
-          out.push_back(',');
-          append_hex_id(out, frame.id, frame.is_extended());
-          out += frame.is_extended() ? ",1," : ",0,";
-          out += message->name;
-          out.push_back(',');
+          out += row_prefix;
           out += s.signal->name;
           out.push_back(',');
-          out += std::to_string(s.raw_bits);
+          append_unsigned(out, s.raw_bits);
           out.push_back(',');
           append_double(out, s.physical);
           out.push_back(',');
