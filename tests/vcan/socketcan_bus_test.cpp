@@ -329,6 +329,62 @@ TEST(SocketCanBus, InterfaceGoingDownIsReportedAndRecovers) {
   EXPECT_EQ(bus.send(CanFrame::classic(0x1, {})), SendStatus::kSent) << bus.last_error();
 }
 
+// The retry policy when the device queue is full. A plug qdisc (sch_plug) holds every frame
+// until released, so the queue fills after `limit` bytes (5 classic frames of 16 bytes)
+// and the kernel answers ENOBUFS: each refused frame is retried max_send_retries times,
+// then returned as kTxBufferFull and counted. Receivers on the same host get exactly the
+// frames send() accepted (the CAN core loops a frame back only once it is queued).
+TEST(SocketCanBus, FullTransmitQueueIsRetriedThenCountedNeverLost) {
+  const std::string interface = vcan_test::vcan1();
+  std::string output;
+  ASSERT_EQ(vcan_test::run_command(
+                {"tc", "qdisc", "add", "dev", interface, "root", "plug", "limit", "80"}, output),
+            0)
+      << "cannot add a plug qdisc (tc, sch_plug): " << output;
+  SocketCanOptions options;
+  options.max_send_retries = 2;
+  options.retry_wait_ns = 10'000;
+  SocketCanBus sender;
+  SocketCanBus receiver;
+  ASSERT_EQ(sender.open(interface, options), OpenStatus::kOk) << sender.last_error();
+  ASSERT_EQ(receiver.open(interface), OpenStatus::kOk) << receiver.last_error();
+
+  constexpr int kAttempts = 12;
+  int sent = 0;
+  int refused = 0;
+  for (int i = 0; i < kAttempts; ++i) {
+    const SendStatus status = sender.send(CanFrame::classic(0x200, {}));
+    if (status == SendStatus::kSent) {
+      ++sent;
+    } else {
+      ASSERT_EQ(status, SendStatus::kTxBufferFull) << sender.last_error();
+      ++refused;
+    }
+  }
+  EXPECT_EQ(sent, 5);
+  EXPECT_EQ(refused, kAttempts - 5);
+  EXPECT_NE(sender.last_error().find("transmit queue full"), std::string::npos)
+      << sender.last_error();
+  const BusCounters tx = sender.counters();
+  EXPECT_EQ(tx.tx_frames, static_cast<std::uint64_t>(sent));
+  EXPECT_EQ(tx.tx_dropped, static_cast<std::uint64_t>(refused));
+  EXPECT_EQ(tx.tx_retries, static_cast<std::uint64_t>(refused * options.max_send_retries));
+
+  ASSERT_EQ(vcan_test::run_command({"tc", "qdisc", "del", "dev", interface, "root"}, output), 0)
+      << output;
+  ASSERT_EQ(sender.send(CanFrame::classic(0x7FF, {})), SendStatus::kSent) << sender.last_error();
+  int received = 0;
+  for (;;) {
+    CanFrame frame;
+    ASSERT_EQ(receive_waiting(receiver, frame), ReceiveStatus::kReceived);
+    if (frame.id == 0x7FF) {
+      break;
+    }
+    ++received;
+  }
+  EXPECT_EQ(received, sent);
+}
+
 TEST(SocketCanBus, InterfacesAreSeparateBuses) {
   SocketCanBus on0;
   SocketCanBus on1;
