@@ -6,7 +6,8 @@ add_executable(flyshift-test-hal
   bus_state_test.cpp
   clock_test.cpp
   memory_bus_test.cpp
-  candump_log_test.cpp)
+  candump_log_test.cpp
+  python_can_log_test.cpp)
 target_link_libraries(flyshift-test-hal PRIVATE
   flyshift::hal flyshift::hal_log flyshift::warnings GTest::gtest_main)
 if(TARGET flyshift::hal_linux)
@@ -14,5 +15,6 @@ if(TARGET flyshift::hal_linux)
   target_link_libraries(flyshift-test-hal PRIVATE flyshift::hal_linux)
 endif()
 target_compile_definitions(flyshift-test-hal PRIVATE
-  FLYSHIFT_ICSIM_LOG="${CMAKE_SOURCE_DIR}/../shared/can-logs/icsim/sample-can.log")
+  FLYSHIFT_ICSIM_LOG="${PROJECT_SOURCE_DIR}/../shared/can-logs/icsim/sample-can.log"
+  FLYSHIFT_PYTHON_CAN_LOG="${CMAKE_CURRENT_SOURCE_DIR}/python_can_log.py")
 gtest_discover_tests(flyshift-test-hal PROPERTIES LABELS "unit;hal")
