@@ -166,6 +166,7 @@ TEST_F(PythonCanLog, PythonCanReadsWhatWeWrite) {
     }
   }
   std::vector<Description> ours;
+  ours.reserve(frames.size());
   for (const CanFrame& frame : frames) {
     ours.push_back(describe(frame));
   }
