@@ -564,4 +564,11 @@ bool CandumpWriter::write(const CanFrame& frame, std::string_view interface,
   return static_cast<bool>(*output_);
 }
 
+bool CandumpWriter::write_drop_count(std::uint64_t dropped, std::string_view interface,
+                                     std::uint64_t total_dropped) {
+  *output_ << "DROPCOUNT: dropped " << dropped << " CAN frame" << (dropped > 1 ? "s" : "")
+           << " on '" << interface << "' socket (total drops " << total_dropped << ")\n";
+  return static_cast<bool>(*output_);
+}
+
 }  // namespace flyshift::hal

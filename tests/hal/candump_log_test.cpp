@@ -305,6 +305,28 @@ TEST(CandumpLog, WriterAndReaderRoundTripEveryKindOfFrame) {
   }
 }
 
+TEST(CandumpLog, DropCountLinesRoundTrip) {
+  std::stringstream log;
+  CandumpWriter writer(log);
+  ASSERT_TRUE(writer.write(CanFrame::classic(0x1, {}), "vcan0"));
+  ASSERT_TRUE(writer.write_drop_count(1, "vcan0", 1));
+  ASSERT_TRUE(writer.write_drop_count(6, "vcan0", 7));
+  ASSERT_TRUE(writer.write(CanFrame::classic(0x2, {}), "vcan0"));
+  EXPECT_NE(log.str().find("DROPCOUNT: dropped 1 CAN frame on 'vcan0' socket (total drops 1)\n"),
+            std::string::npos);
+  EXPECT_NE(log.str().find("DROPCOUNT: dropped 6 CAN frames on 'vcan0' socket (total drops 7)\n"),
+            std::string::npos);
+  CandumpReader reader(log);
+  CandumpRecord record;
+  std::size_t frames = 0;
+  while (reader.next(record)) {
+    ++frames;
+  }
+  EXPECT_EQ(frames, 2U);
+  EXPECT_EQ(reader.dropped_frames(), 7U);
+  EXPECT_EQ(reader.error_count(), 0U);
+}
+
 TEST(CandumpLog, ReaderSkipsMalformedLinesAndReportsTheirNumbers) {
   std::istringstream log(
       "(1.000000) can0 100#01\n"

@@ -22,8 +22,9 @@
 //     while (reader.next(record)) use(record.frame, record.interface);
 //     for (const auto& e : reader.errors()) report(e.line_number, e.column, e.reason);
 // A malformed line is skipped and reported (line number, column, reason); reading goes
-// on. Memory stays constant: the reader keeps one buffer and the first kMaxKeptErrors
-// errors (set_error_handler() sees every one).
+// on. The reader fills a large buffer before it parses, which suits files; a live pipe is
+// parsed a buffer at a time. Memory stays constant: the reader keeps one buffer and the first
+// kMaxKeptErrors errors (set_error_handler() sees every one).
 #pragma once
 
 #include <cstddef>
@@ -143,6 +144,12 @@ class CandumpWriter {
   // False when the stream has failed.
   [[nodiscard]] bool write(const CanFrame& frame, std::string_view interface,
                            CandumpDirection direction = CandumpDirection::kUnknown);
+
+  // A DROPCOUNT line as candump writes it, so that a recording says where it lost frames
+  // (feed it the growth of BusCounters::rx_dropped): "DROPCOUNT: dropped 3 CAN frames on
+  // 'vcan0' socket (total drops 7)".
+  [[nodiscard]] bool write_drop_count(std::uint64_t dropped, std::string_view interface,
+                                      std::uint64_t total_dropped);
 
  private:
   std::ostream* output_;
