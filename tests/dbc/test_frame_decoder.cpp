@@ -29,8 +29,10 @@ SG_MUL_VAL_ 2147483848 Other Top 3-4;
 
 std::vector<std::string> names(const std::vector<DecodedSignal>& signals) {
   std::vector<std::string> out;
-  for (const auto& s : signals)
+  out.reserve(signals.size());
+  for (const auto& s : signals) {
     out.push_back(s.signal->name);
+  }
   return out;
 }
 

@@ -91,9 +91,13 @@ void decode_vs_python_can(benchmark::State& state) {
     const double ours_text = seconds_of(std::string(FLYSHIFT_DBC_TOOL) + " decode " +
                                         FLYSHIFT_CONTRACT_DBC + " " + log + " >/dev/null 2>&1");
     const std::string python_out = log + ".python-can.txt";
-    const double python_total =
-        seconds_of(std::string(FLYSHIFT_PYTHON) + " " + FLYSHIFT_PYTHON_CAN_READER + " " + log +
-                   " > " + python_out + " 2>/dev/null");
+    std::string python_command(FLYSHIFT_PYTHON);
+    python_command += " ";
+    python_command += FLYSHIFT_PYTHON_CAN_READER;
+    python_command += " " + log;
+    python_command += " > " + python_out;
+    python_command += " 2>/dev/null";
+    const double python_total = seconds_of(python_command);
     double python_loop = -1.0;
     std::size_t python_frames = 0;
     if (std::ifstream result(python_out); result) result >> python_frames >> python_loop;

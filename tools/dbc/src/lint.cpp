@@ -154,7 +154,7 @@ std::vector<Diagnostic> lint_database(const Database& database) {
         if (signal_required_bytes(b) > message.length_bytes || !can_coexist(a, b)) continue;
         const auto bits_b = signal_bit_positions(b);
         if (std::any_of(bits_b.begin(), bits_b.end(),
-                        [&](std::uint32_t bit) { return set_a.count(bit) != 0; })) {
+                        [&](std::uint32_t bit) { return set_a.contains(bit); })) {
           add(out, Severity::error, b.location, "signal-overlap",
               "signal " + quoted(message, b) + " overlaps " + quoted(message, a));
         }

@@ -390,7 +390,7 @@ class Parser {
     } else {
       report(peek(), "syntax", "message '" + message.name + "' has no transmitter");
     }
-    if (message_index_.count(file_id) != 0) {
+    if (message_index_.contains(file_id)) {
       report(id_token, "duplicate-message",
              "message id " + std::to_string(file_id) + " defined twice ('" + message.name + "')");
       current_message_ = std::nullopt;  // its signals go nowhere

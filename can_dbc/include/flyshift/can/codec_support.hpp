@@ -174,8 +174,8 @@ constexpr std::uint64_t sign_extend(std::uint64_t bits, unsigned length) noexcep
 constexpr std::uint8_t crc8_sae_j1850_update(std::uint8_t crc, std::uint8_t byte) noexcept {
   crc = static_cast<std::uint8_t>(crc ^ byte);
   for (int bit = 0; bit < 8; ++bit) {
-    crc = (crc & 0x80U) != 0 ? static_cast<std::uint8_t>((crc << 1U) ^ 0x1DU)
-                             : static_cast<std::uint8_t>(crc << 1U);
+    const unsigned shifted = static_cast<unsigned>(crc) << 1U;
+    crc = static_cast<std::uint8_t>((crc & 0x80U) != 0 ? (shifted ^ 0x1DU) : shifted);
   }
   return crc;
 }
