@@ -5,7 +5,9 @@
 #include <array>
 #include <cstdint>
 #include <fstream>
+#include <istream>
 #include <sstream>
+#include <streambuf>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -71,7 +73,16 @@ void BM_ParseCandumpLine(benchmark::State& state) {
 }
 BENCHMARK(BM_ParseCandumpLine);
 
-// CandumpReader over an in-memory stream: buffered read, line split and parse.
+// A read-only stream over text in memory, without copying it (std::istringstream would copy
+// the whole log on every iteration and measure that instead).
+class MemoryStreamBuffer : public std::streambuf {
+ public:
+  explicit MemoryStreamBuffer(std::string& text) {
+    setg(text.data(), text.data(), text.data() + text.size());
+  }
+};
+
+// CandumpReader over a stream: buffered block reads, line split and parse.
 void BM_CandumpReaderStream(benchmark::State& state) {
   const std::string text = load_log_text();
   std::string big;
@@ -80,7 +91,8 @@ void BM_CandumpReaderStream(benchmark::State& state) {
   }
   std::uint64_t lines = 0;
   for (auto _ : state) {
-    std::istringstream input(big);
+    MemoryStreamBuffer buffer(big);
+    std::istream input(&buffer);
     CandumpReader reader(input);
     CandumpRecord record;
     while (reader.next(record)) {
