@@ -5,13 +5,24 @@
 #                   (namespace flyshift::can::hil).
 set(flyshift_can_generated_dir ${CMAKE_CURRENT_BINARY_DIR}/include/flyshift/can)
 
+# A cross build (firmware for a target) cannot run the flyshift-dbc it would build; point
+# FLYSHIFT_HOST_DBC_TOOL at a host build's flyshift-dbc instead.
+set(FLYSHIFT_HOST_DBC_TOOL "" CACHE FILEPATH "flyshift-dbc to run instead of building one")
+if(FLYSHIFT_HOST_DBC_TOOL)
+  set(flyshift_dbc_command ${FLYSHIFT_HOST_DBC_TOOL})
+  set(flyshift_dbc_dependency ${FLYSHIFT_HOST_DBC_TOOL})
+else()
+  set(flyshift_dbc_command $<TARGET_FILE:flyshift-dbc>)
+  set(flyshift_dbc_dependency flyshift-dbc)
+endif()
+
 function(flyshift_generate_can_header dbc_file header_name namespace_name)
   set(header ${flyshift_can_generated_dir}/${header_name})
   add_custom_command(
     OUTPUT ${header}
-    COMMAND flyshift-dbc generate ${CMAKE_CURRENT_SOURCE_DIR}/${dbc_file} --out ${header}
-            --namespace ${namespace_name} --strict
-    DEPENDS flyshift-dbc ${CMAKE_CURRENT_SOURCE_DIR}/${dbc_file}
+    COMMAND ${flyshift_dbc_command} generate ${CMAKE_CURRENT_SOURCE_DIR}/${dbc_file}
+            --out ${header} --namespace ${namespace_name} --strict
+    DEPENDS ${flyshift_dbc_dependency} ${CMAKE_CURRENT_SOURCE_DIR}/${dbc_file}
     COMMENT "Generating ${header_name} from ${dbc_file}"
     VERBATIM)
   set_property(GLOBAL APPEND PROPERTY flyshift_can_headers ${header})

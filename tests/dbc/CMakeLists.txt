@@ -5,6 +5,7 @@ find_program(FLYSHIFT_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH
 
 add_executable(flyshift-test-dbc
   test_bus_load.cpp
+  test_fixed_point_scalar.cpp
   test_frame_decoder.cpp
   test_corpus.cpp
   test_e2e.cpp
