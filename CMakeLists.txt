@@ -20,6 +20,7 @@ add_subdirectory(hal)
 add_subdirectory(model)
 add_subdirectory(tools)
 add_subdirectory(can_dbc)
+add_subdirectory(firmware)
 
 if(FLYSHIFT_BUILD_TESTS)
   enable_testing()

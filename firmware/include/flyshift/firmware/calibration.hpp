@@ -1,0 +1,158 @@
+// The TCU's calibration: one struct of named, unit-suffixed parameters with the paper's
+// values as defaults, each declared with its unit, limits and a line of documentation in
+// the parameter table below, and checked at start-up (a bad calibration is an error and
+// the TCU stays in its safe state; nothing is clamped silently).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+#include "flyshift/firmware/numeric.hpp"
+
+namespace flyshift::firmware {
+
+inline constexpr int kGearCount = 5;
+inline constexpr std::size_t kPedalBreakpoints = 5;
+inline constexpr std::size_t kClutchCurvePoints = 6;
+
+enum class ShiftStrategy : std::uint8_t {
+  max_power = 0,     // paper §3.2, first option: keep engine torque, flywheel and slip deliver
+  min_slip = 1,      // paper §3.2, second option: pull the engine speed down before closing
+  comfort = 2,       // jerk-limited ramps
+  amt_baseline = 3,  // conventional AMT: torque cut during the shift, no flywheel
+};
+
+enum class ScheduleMode : std::uint8_t {
+  speed_maps = 0,  // vehicle speed against pedal, per gear pair, with hysteresis
+  rpm_rule = 1,    // the paper's driver: up at upshift_rpm, down at downshift_rpm (§4)
+};
+
+template <typename Scalar>
+struct Calibration {
+  using PedalTable = std::array<Scalar, kPedalBreakpoints>;
+  using ClutchCurve = std::array<Scalar, kClutchCurvePoints>;
+
+  // --- The car, as the observer models it (paper Table 1; DESIGN.md defaults) -----------
+  bool has_planetary = true;
+  Scalar J_1_kg_m2 = from_double<Scalar>(0.25);
+  Scalar J_f_kg_m2 = from_double<Scalar>(0.5);
+  Scalar J_p_kg_m2 = from_double<Scalar>(0.015);
+  Scalar J_l_kg_m2 = from_double<Scalar>(9.0775510204);  // eq. 1 with m, R, J_w, tau_f below
+  Scalar k_f_n_m_s2 = from_double<Scalar>(3e-4);
+  Scalar alpha_p = from_double<Scalar>(4.0 / 3.5);  // eq. 7 from i1 = 3.5, sigma = 4
+  Scalar alpha_s = from_double<Scalar>(2.0);        // eq. 7 from i2 = 0.4, sigma = 4
+  Scalar mass_kg = from_double<Scalar>(1200.0);
+  Scalar wheel_radius_m = from_double<Scalar>(0.3);
+  Scalar final_drive_ratio = from_double<Scalar>(3.5);
+  Scalar coastdown_f0_n = from_double<Scalar>(114.0);
+  Scalar coastdown_f2_n_s2_m2 = from_double<Scalar>(0.45);
+  std::array<Scalar, kGearCount> gear_ratios{from_double<Scalar>(3.9), from_double<Scalar>(2.2),
+                                             from_double<Scalar>(1.4), from_double<Scalar>(1.0),
+                                             from_double<Scalar>(0.7)};
+
+  // --- Observer (pole placement: each estimate's error decays as exp(-bandwidth t)) ------
+  Scalar observer_grade_bandwidth_rad_s = from_double<Scalar>(4.0);
+  Scalar observer_clutch_bandwidth_rad_s = from_double<Scalar>(40.0);
+  Scalar observer_engine_bias_bandwidth_rad_s = from_double<Scalar>(4.0);
+
+  // --- Scheduler ----------------------------------------------------------------------
+  ScheduleMode schedule_mode = ScheduleMode::speed_maps;
+  Scalar upshift_rpm = from_double<Scalar>(5000.0);
+  Scalar downshift_rpm = from_double<Scalar>(1500.0);
+  PedalTable pedal_breakpoints{from_double<Scalar>(0.0), from_double<Scalar>(0.25),
+                               from_double<Scalar>(0.5), from_double<Scalar>(0.75),
+                               from_double<Scalar>(1.0)};
+  // Up-shift speed (km/h) from gear g to g+1, against pedal; row g-1.
+  std::array<PedalTable, kGearCount - 1> upshift_kmh{{
+      {from_double<Scalar>(15.0), from_double<Scalar>(20.0), from_double<Scalar>(28.0),
+       from_double<Scalar>(35.0), from_double<Scalar>(40.0)},
+      {from_double<Scalar>(28.0), from_double<Scalar>(35.0), from_double<Scalar>(48.0),
+       from_double<Scalar>(62.0), from_double<Scalar>(70.0)},
+      {from_double<Scalar>(42.0), from_double<Scalar>(52.0), from_double<Scalar>(72.0),
+       from_double<Scalar>(95.0), from_double<Scalar>(110.0)},
+      {from_double<Scalar>(55.0), from_double<Scalar>(68.0), from_double<Scalar>(95.0),
+       from_double<Scalar>(130.0), from_double<Scalar>(150.0)},
+  }};
+  // Down-shift speed (km/h) from gear g+1 to g, against pedal; row g-1. Below upshift_kmh.
+  std::array<PedalTable, kGearCount - 1> downshift_kmh{{
+      {from_double<Scalar>(8.0), from_double<Scalar>(10.0), from_double<Scalar>(14.0),
+       from_double<Scalar>(20.0), from_double<Scalar>(28.0)},
+      {from_double<Scalar>(20.0), from_double<Scalar>(24.0), from_double<Scalar>(32.0),
+       from_double<Scalar>(45.0), from_double<Scalar>(55.0)},
+      {from_double<Scalar>(32.0), from_double<Scalar>(38.0), from_double<Scalar>(50.0),
+       from_double<Scalar>(70.0), from_double<Scalar>(85.0)},
+      {from_double<Scalar>(42.0), from_double<Scalar>(50.0), from_double<Scalar>(68.0),
+       from_double<Scalar>(95.0), from_double<Scalar>(115.0)},
+  }};
+  Scalar min_hysteresis_kmh = from_double<Scalar>(3.0);
+  Scalar max_engine_rpm = from_double<Scalar>(5800.0);  // over-rev protection (manual, kickdown)
+  Scalar lugging_rpm = from_double<Scalar>(1100.0);     // lugging protection (manual)
+  Scalar grade_hold_pct = from_double<Scalar>(8.0);     // hold the gear uphill above this grade
+  Scalar hard_braking_bar = from_double<Scalar>(30.0);  // no shifts under harder braking
+  Scalar min_time_between_shifts_s = from_double<Scalar>(1.0);
+  int max_auto_gear = kGearCount;  // highest gear the automatic mode selects
+
+  // --- Sequencer ----------------------------------------------------------------------
+  ShiftStrategy strategy = ShiftStrategy::max_power;
+  Scalar clutch_hold_capacity_nm = from_double<Scalar>(400.0);  // Table 1: T_cl
+  Scalar clutch_release_rate_nm_s = from_double<Scalar>(2000.0);
+  Scalar clutch_apply_rate_nm_s = from_double<Scalar>(1500.0);  // after lock-up
+  Scalar clutch_open_threshold_nm = from_double<Scalar>(2.0);   // gear may move below this
+  Scalar engage_time_s = from_double<Scalar>(0.45);             // slip -> 0 profile duration
+  Scalar lockup_slip_rpm = from_double<Scalar>(25.0);           // lock-up allowed below
+  Scalar lockup_margin = from_double<Scalar>(1.3);              // capacity / lock torque
+  Scalar release_timeout_s = from_double<Scalar>(0.6);
+  Scalar neutral_timeout_s = from_double<Scalar>(0.4);
+  Scalar gear_engage_timeout_s = from_double<Scalar>(0.8);
+  Scalar ratio_change_timeout_s = from_double<Scalar>(1.2);
+  Scalar clutch_engage_timeout_s = from_double<Scalar>(2.0);
+  Scalar torque_restore_time_s = from_double<Scalar>(0.25);
+  Scalar shift_timeout_s = from_double<Scalar>(4.0);
+  Scalar torque_cut_time_s = from_double<Scalar>(0.15);      // baseline: torque ramp out
+  Scalar engine_speed_gain_1_s = from_double<Scalar>(12.0);  // ratio-change speed loop
+  Scalar slip_gain_1_s = from_double<Scalar>(12.0);          // slip tracking loop
+  Scalar min_slip_exit_rpm = from_double<Scalar>(300.0);     // min_slip: close from here
+  Scalar ack_timeout_s = from_double<Scalar>(0.06);          // ECU must acknowledge by then
+  Scalar engine_request_min_nm = from_double<Scalar>(-40.0);
+  Scalar engine_request_max_nm = from_double<Scalar>(180.0);
+  Scalar comfort_engage_time_s = from_double<Scalar>(0.8);          // comfort: slower closing
+  Scalar comfort_capacity_rate_nm_s = from_double<Scalar>(1000.0);  // comfort: jerk limit
+  // Launch and stall protection in Drive (a stop-and-go car): below the lock-up the clutch
+  // follows the engine speed, capacity = launch_capacity_per_rpm (rpm - launch_engage_rpm);
+  // a locked clutch opens when the engine falls to stall_protect_rpm.
+  Scalar launch_engage_rpm = from_double<Scalar>(1000.0);
+  Scalar launch_capacity_per_rpm = from_double<Scalar>(0.3);
+  Scalar stall_protect_rpm = from_double<Scalar>(850.0);
+  // Clutch characteristic: capacity (increasing) against release-bearing position (% released).
+  ClutchCurve clutch_curve_capacity_nm{from_double<Scalar>(0.0),   from_double<Scalar>(3.0),
+                                       from_double<Scalar>(30.0),  from_double<Scalar>(150.0),
+                                       from_double<Scalar>(300.0), from_double<Scalar>(400.0)};
+  ClutchCurve clutch_curve_position_pct{from_double<Scalar>(100.0), from_double<Scalar>(60.0),
+                                        from_double<Scalar>(55.0),  from_double<Scalar>(40.0),
+                                        from_double<Scalar>(20.0),  from_double<Scalar>(0.0)};
+
+  // --- Time ---------------------------------------------------------------------------
+  Scalar step_s = from_double<Scalar>(1e-3);  // the control step (1 kHz)
+};
+
+enum class CalibrationStatus : std::uint8_t {
+  valid,
+  out_of_range,         // a parameter beyond its documented limits
+  map_not_monotonic,    // a shift map or breakpoint table not increasing
+  inverted_hysteresis,  // a down-shift speed not below its up-shift speed by the margin
+  curve_not_monotonic,  // the clutch characteristic not monotonic
+  inconsistent,         // parameters that contradict each other
+};
+
+struct CalibrationCheck {
+  CalibrationStatus status = CalibrationStatus::valid;
+  std::string_view parameter;  // the first offending parameter
+  std::string_view reason;
+  [[nodiscard]] constexpr bool ok() const { return status == CalibrationStatus::valid; }
+};
+
+template <typename Scalar>
+[[nodiscard]] CalibrationCheck validate(const Calibration<Scalar>& calibration);
+
+}  // namespace flyshift::firmware

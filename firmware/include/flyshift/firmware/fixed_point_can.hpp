@@ -1,0 +1,31 @@
+// flyshift::can::ScalarTraits for flyshift::firmware::Fixed: the generated CAN codecs pack
+// and unpack fixed-point physical values with the same rules as float (codec_support.hpp):
+// raw values round to nearest, halves away from zero; values are always finite.
+//
+// Precision note: the codec scales by `(value - offset) / factor` and `raw * factor +
+// offset` in the scalar type, so a DBC factor that is not a power of two is itself rounded
+// to the format's resolution (0.01 in Q16_16 is 655/65536, -0.055 %). Q40_24 keeps that
+// error below 1e-5 for factors down to 0.01; Q16_16 suits factors of 2^-k or >= 1.
+// from_int64 saturates raw values beyond the format's integer range.
+#pragma once
+
+#include <cstdint>
+
+#include "flyshift/can/codec_support.hpp"
+#include "flyshift/firmware/fixed_point.hpp"
+
+namespace flyshift::can {
+
+template <int FractionBits, typename Storage>
+struct ScalarTraits<firmware::Fixed<FractionBits, Storage>> {
+  using Fixed = firmware::Fixed<FractionBits, Storage>;
+
+  static constexpr Fixed from_double(double value) noexcept { return Fixed::from_double(value); }
+  static constexpr Fixed from_int64(std::int64_t value) noexcept { return Fixed{value}; }
+  static constexpr std::int64_t round_to_int64(Fixed value) noexcept {
+    return value.round_to_integer();
+  }
+  static constexpr bool is_finite(Fixed /*value*/) noexcept { return true; }
+};
+
+}  // namespace flyshift::can

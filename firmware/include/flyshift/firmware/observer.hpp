@@ -1,0 +1,103 @@
+// Reduced-order observer of the FAT (DESIGN.md §2, paper §2).
+//
+// Measured: w_e, w_p, w_l, the engine torque the ECU reports, the clutch capacity the
+// actuator reports. The speeds are used as they are; only the unmeasured quantities have
+// observer states: the grade torque on the secondary shaft T_grade (hence the road grade),
+// a bias on the reported engine torque dT_e, and the torque the clutch transmits while it
+// slips T_cl. The flywheel speed and energy follow from the kinematics (eq. 6).
+//
+// Each estimate is a disturbance observer on the driveline's momentum equation of the
+// present topology — locked: eq. 26; gear engaged with the clutch slipping or open, and
+// neutral: the 2-DOF M w' = b (eqs. 11-20). With p = M w measured, a disturbance D enters
+// as M w' = u + D, and the estimate obeys D^' = L (M w' - u - D^): its error decays as
+// exp(-L t), the pole placed at -L by calibration (a bandwidth per estimate), so the gains
+// are the poles themselves. The update runs when a new output-speed sample arrives, with
+// the implicit-Euler discretisation D^ += (L dt / (1 + L dt)) (M dw/dt - u - D^), stable
+// for any dt and free of exp() for fixed point; between samples there is nothing to learn.
+//
+// Observability decides which estimate each topology updates: locked, only the lumped
+// tau dT_e - T_grade is seen, so T_grade is updated with dT_e held; clutch open (known
+// T_cl = 0), the engine row gives dT_e and the secondary row T_grade; slipping, both rows
+// see T_cl (least squares over the two), with dT_e and T_grade held. Switching topology
+// keeps the physical estimates, so it is bumpless.
+#pragma once
+
+#include <cstdint>
+
+#include "flyshift/firmware/calibration.hpp"
+#include "flyshift/firmware/numeric.hpp"
+
+namespace flyshift::firmware {
+
+enum class ObserverTopology : std::uint8_t { locked, slipping, open, neutral };
+
+template <typename Scalar>
+struct ObserverInputs {
+  Scalar w_e_rad_s{};
+  Scalar w_p_rad_s{};
+  Scalar w_l_rad_s{};
+  Scalar T_e_reported_nm{};
+  Scalar clutch_capacity_nm{};
+  int gear = 0;               // engaged gear, 0 neutral
+  bool speeds_fresh = false;  // a new output-speed sample arrived this step
+  Scalar dt_since_sample_s{};
+};
+
+template <typename Scalar>
+struct ObserverEstimates {
+  Scalar w_f_rad_s{};
+  Scalar E_f_j{};
+  Scalar T_grade_nm{};  // grade part of the road load on the secondary shaft
+  Scalar T_l_nm{};      // whole road load (eq. 1)
+  Scalar grade_pct{};   // road slope, 100 rise/run
+  Scalar T_cl_nm{};     // clutch torque (slipping: estimated; locked: carried; open: 0)
+  Scalar dT_e_nm{};     // bias of the reported engine torque
+  Scalar ratio_i{};     // w_e / w_l
+  Scalar w_l_dot_rad_s2{};
+  Scalar w_e_dot_rad_s2{};
+  ObserverTopology topology = ObserverTopology::locked;
+  bool valid = false;  // has converged since start
+};
+
+template <typename Scalar>
+class FatObserver {
+ public:
+  void configure(const Calibration<Scalar>& calibration);
+  void reset();
+  // One control step. Returns the estimates (also kept in estimates()).
+  const ObserverEstimates<Scalar>& update(const ObserverInputs<Scalar>& in,
+                                          ObserverTopology topology);
+
+  [[nodiscard]] const ObserverEstimates<Scalar>& estimates() const { return estimates_; }
+
+  // Known part of the road load (rolling + air, eq. 1) at a secondary-shaft speed.
+  [[nodiscard]] Scalar known_road_load_nm(Scalar w_l_rad_s) const;
+  // Predicted secondary-shaft and engine accelerations with the clutch transmitting T_cl
+  // (slipping or open, gear `gear` engaged or neutral): used to time the clutch closing.
+  void predict_slipping(Scalar w_e, Scalar w_l, Scalar T_e, Scalar T_cl, int gear, Scalar& w_e_dot,
+                        Scalar& w_l_dot) const;
+  [[nodiscard]] Scalar gear_ratio(int gear) const {
+    return gear >= 1 && gear <= kGearCount ? ratios_[static_cast<std::size_t>(gear - 1)] : Scalar{};
+  }
+
+ private:
+  [[nodiscard]] Scalar spin_loss_nm(Scalar w_f) const { return k_f_ * w_f * abs_of(w_f); }
+  [[nodiscard]] Scalar blend(Scalar bandwidth, Scalar dt) const;
+
+  Calibration<Scalar> c_{};
+  std::array<Scalar, kGearCount> ratios_{};
+  // Precomputed per topology (pole placement and model constants).
+  Scalar a_{};    // J_1 + alpha_p^2 J_f
+  Scalar cpl_{};  // alpha_p alpha_s J_f
+  Scalar d_{};    // J_l + alpha_s^2 J_f
+  Scalar k_f_{};
+  Scalar road_n_to_nm_{};            // R / tau_f
+  Scalar grade_force_per_sine_n_{};  // m g
+  ObserverEstimates<Scalar> estimates_{};
+  Scalar last_w_e_{};
+  Scalar last_w_l_{};
+  bool have_last_ = false;
+  Scalar time_since_start_s_{};
+};
+
+}  // namespace flyshift::firmware

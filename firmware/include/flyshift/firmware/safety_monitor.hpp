@@ -1,0 +1,126 @@
+// Safety monitor: from the supervision of every received message and the plausibility of
+// what they say, the TCU's operating mode and its fault report. Evaluated every step after
+// the frames are checked, so a message that times out (three cycles) changes the mode in
+// the same step.
+//
+// Degraded modes (the reaction table; README "Degraded modes"):
+//   SafeState  calibration invalid, or a shift abort that could not recover: clutch open,
+//              gear held, no engine request, TcuReady false. Latched until reset.
+//   LimpHome   engine data (engine speed), clutch status, gear status or output speed lost
+//              or invalid, or an actuator fault: no new shift; a running shift aborts (clutch
+//              opens, gear held); in Drive the present gear and clutch state are held; no
+//              engine request.
+//   Degraded   engine status (intervention acknowledgement) lost or the ECU reporting
+//              Degraded or worse: shifts continue clutch-only, no engine request. Driver
+//              controls lost: the last selector is kept, no shifts but protection.
+//              Primary or flywheel speed lost or implausible: reported, shifting goes on
+//              (neither is needed by the observer or the sequencer).
+//   Init       until every required message has been received once.
+//   Normal     otherwise.
+#pragma once
+
+#include <cstdint>
+
+namespace flyshift::firmware {
+
+enum class OperatingMode : std::uint8_t {
+  init = 0,
+  normal = 1,
+  degraded = 2,
+  limp_home = 3,
+  safe_state = 4
+};
+
+// The DBC's TCU_Faults bits and ActiveFaultCode values.
+struct FaultReport {
+  bool ecu_comms = false;
+  bool clutch_comms = false;
+  bool gear_comms = false;
+  bool speed_sensors = false;
+  bool driver_comms = false;
+  bool clutch_actuator = false;
+  bool gear_actuator = false;
+  bool shift_timeout = false;
+  bool calibration = false;
+  bool observer = false;
+  std::uint16_t active_code = 0;  // the most severe present fault
+  std::uint8_t count = 0;
+};
+
+struct MonitorInputs {
+  bool calibration_valid = true;
+  bool sequencer_safe_state = false;
+  bool shift_aborted = false;  // latched abort cause of the last shift
+  bool all_received_once = false;
+  bool engine_data_ok = false;    // received, in time, engine speed valid
+  bool engine_status_ok = false;  // received, in time
+  bool engine_degraded = false;   // ECU reports Degraded or worse
+  bool clutch_status_ok = false;
+  bool gear_status_ok = false;
+  bool output_speed_ok = false;
+  bool primary_speed_ok = false;
+  bool flywheel_speed_ok = false;
+  bool speeds_plausible = true;
+  bool driver_controls_ok = false;
+  bool clutch_fault = false;
+  bool gear_fault = false;
+  bool observer_fault = false;
+  bool ecu_e2e_errors = false;  // recent E2E rejections (for the code only)
+};
+
+struct MonitorOutputs {
+  OperatingMode mode = OperatingMode::init;
+  FaultReport faults{};
+};
+
+[[nodiscard]] constexpr MonitorOutputs evaluate_safety(const MonitorInputs& in) {
+  MonitorOutputs out{};
+  FaultReport& f = out.faults;
+  f.calibration = !in.calibration_valid;
+  f.ecu_comms = !in.engine_data_ok || !in.engine_status_ok;
+  f.clutch_comms = !in.clutch_status_ok;
+  f.gear_comms = !in.gear_status_ok;
+  f.speed_sensors =
+      !in.output_speed_ok || !in.primary_speed_ok || !in.flywheel_speed_ok || !in.speeds_plausible;
+  f.driver_comms = !in.driver_controls_ok;
+  f.clutch_actuator = in.clutch_fault;
+  f.gear_actuator = in.gear_fault;
+  f.shift_timeout = in.shift_aborted;
+  f.observer = in.observer_fault;
+  // Codes by severity, the first present one reported (values from the DBC's table).
+  struct Entry {
+    bool present;
+    std::uint16_t code;
+  };
+  const Entry entries[] = {
+      {f.calibration, 1538},          {in.sequencer_safe_state, 1537},
+      {!in.engine_data_ok, 257},      {!in.clutch_status_ok, 513},
+      {in.clutch_fault, 515},         {!in.gear_status_ok, 769},
+      {in.gear_fault, 771},           {!in.output_speed_ok, 1026},
+      {!in.engine_status_ok, 257},    {in.ecu_e2e_errors, 258},
+      {in.shift_aborted, 1537},       {!in.primary_speed_ok, 1025},
+      {!in.flywheel_speed_ok, 1027},  {!in.speeds_plausible, 1028},
+      {!in.driver_controls_ok, 1281}, {in.observer_fault, 1539},
+  };
+  for (const Entry& entry : entries) {
+    if (!entry.present) continue;
+    if (f.count == 0) f.active_code = entry.code;
+    ++f.count;
+  }
+  if (!in.calibration_valid || in.sequencer_safe_state) {
+    out.mode = OperatingMode::safe_state;
+  } else if (!in.all_received_once) {
+    out.mode = OperatingMode::init;
+  } else if (!in.engine_data_ok || !in.clutch_status_ok || !in.gear_status_ok ||
+             !in.output_speed_ok || in.clutch_fault || in.gear_fault) {
+    out.mode = OperatingMode::limp_home;
+  } else if (!in.engine_status_ok || in.engine_degraded || !in.driver_controls_ok ||
+             !in.primary_speed_ok || !in.flywheel_speed_ok || !in.speeds_plausible) {
+    out.mode = OperatingMode::degraded;
+  } else {
+    out.mode = OperatingMode::normal;
+  }
+  return out;
+}
+
+}  // namespace flyshift::firmware

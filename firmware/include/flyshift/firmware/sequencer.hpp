@@ -1,0 +1,149 @@
+// Shift sequencer: one explicit phase machine for up and down shifts (DESIGN.md §2).
+//
+//   Drive -> ClutchRelease -> Neutral -> GearEngage -> RatioChange -> ClutchEngage
+//         -> TorqueRestore -> Drive                       (any phase) -> Abort
+//
+// Every phase has an entry action, an exit condition on feedback, a timeout and an abort
+// path; an overall shift timer guards the whole. The gear moves only while the clutch
+// reports (and is commanded) open; lock-up is commanded only at small slip. The strategy
+// (calibration) decides what the engine does: max_power keeps the driver's torque (the
+// flywheel and the clutch slip deliver the power, paper §3.2), min_slip pulls the engine
+// speed to the new gear before closing, comfort does the same with a jerk-limited clutch,
+// and the AMT baseline cuts the torque for the shift as a conventional AMT does.
+//
+// The clutch closes on a slip-speed loop: the slip s = w_e - tau w_l follows
+// s_ref(t) = s0 (1 - t/T)^2, so that s and s' reach zero together at t = T (no lurch), and
+// the clutch torque that gives the wanted s' comes from the observer's model (eqs. 11-20):
+// s' = a + b T_cl is linear in T_cl, so T_cl = (s'_wanted - a) / b.
+//
+// Abort: the clutch opens, the engine request is dropped, the gear is held; once the clutch
+// is open the sequencer recovers by closing the clutch on whatever gear is engaged (or by
+// engaging the origin gear from neutral). A second abort in the same shift, or an abort
+// without usable feedback, latches the safe state: clutch open, gear held, no request.
+#pragma once
+
+#include <cstdint>
+
+#include "flyshift/firmware/calibration.hpp"
+#include "flyshift/firmware/engine_handshake.hpp"
+#include "flyshift/firmware/observer.hpp"
+
+namespace flyshift::firmware {
+
+enum class ShiftPhase : std::uint8_t {
+  drive = 0,
+  clutch_release = 1,
+  neutral = 2,
+  gear_engage = 3,
+  ratio_change = 4,
+  clutch_engage = 5,
+  torque_restore = 6,
+  abort = 7,
+};
+
+enum class GearRequest : std::uint8_t { hold = 0, disengage = 1, engage = 2 };
+enum class ShiftDirection : std::uint8_t { none = 0, up = 1, down = 2 };
+
+// Why the last shift was aborted (for the fault report).
+enum class AbortCause : std::uint8_t {
+  none,
+  release_timeout,
+  neutral_timeout,
+  gear_engage_timeout,
+  clutch_engage_timeout,
+  shift_timeout,
+  feedback_lost,
+};
+
+template <typename Scalar>
+struct SequencerInputs {
+  int target_gear = 0;   // from the scheduler (0: neutral wanted)
+  int engaged_gear = 0;  // reported by the gear actuator (0: neutral or moving)
+  bool neutral = false;  // the gear actuator reports neutral
+  Scalar w_e_rad_s{};
+  Scalar w_l_rad_s{};
+  Scalar clutch_capacity_nm{};             // reported by the clutch actuator
+  Scalar T_driver_nm{};                    // driver-demand torque reported by the ECU
+  Scalar T_e_nm{};                         // actual torque reported by the ECU
+  bool intervention_acknowledged = false;  // the ECU reports an active intervention
+  bool engine_available = true;            // the ECU is there and may be asked for interventions
+  bool allow_shift = true;                 // the operating mode allows starting a shift
+  bool feedback_ok = true;                 // speeds and actuator feedback usable
+  bool drive_selected = true;              // selector in D or M; false: neutral, clutch open
+};
+
+template <typename Scalar>
+struct SequencerOutputs {
+  Scalar clutch_capacity_nm{};  // wanted clutch capacity (actuation turns it into a position)
+  bool clutch_open = true;      // the clutch is commanded fully open
+  GearRequest gear_request = GearRequest::hold;
+  int gear_target = 0;
+  EngineRequest<Scalar> engine{};
+  ShiftPhase phase = ShiftPhase::drive;
+  ShiftDirection direction = ShiftDirection::none;
+  int from_gear = 0;
+  int to_gear = 0;
+  bool shift_in_progress = false;
+  bool lockup_commanded = false;  // the capacity was raised for lock-up this step
+  Scalar slip_rad_s{};            // w_e - tau(to_gear) w_l
+  AbortCause last_abort = AbortCause::none;
+  bool safe_state = false;  // latched: clutch open, gear held, no request
+};
+
+template <typename Scalar>
+class ShiftSequencer {
+ public:
+  void configure(const Calibration<Scalar>& calibration);
+  // Starts in Drive on the engaged gear (clutch state unknown: the launch logic takes over).
+  void reset(int engaged_gear);
+  const SequencerOutputs<Scalar>& step(const SequencerInputs<Scalar>& in,
+                                       const FatObserver<Scalar>& observer);
+  // The safe state on demand (calibration invalid, operating mode SafeState).
+  void enter_safe_state();
+
+  [[nodiscard]] const SequencerOutputs<Scalar>& outputs() const { return out_; }
+  [[nodiscard]] Scalar time_since_last_shift_s() const { return since_shift_s_; }
+  [[nodiscard]] HandshakeState handshake_state() const { return handshake_.state(); }
+
+ private:
+  void enter(ShiftPhase phase);
+  void start_shift(const SequencerInputs<Scalar>& in);
+  void abort_shift(AbortCause cause);
+  void step_drive(const SequencerInputs<Scalar>& in);
+  void step_release(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
+  void step_ratio_change(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
+  void step_clutch_engage(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
+  void step_torque_restore(const SequencerInputs<Scalar>& in);
+  void step_abort(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
+  void begin_engagement(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
+  [[nodiscard]] Scalar slip_of(const SequencerInputs<Scalar>& in, int gear) const;
+  [[nodiscard]] Scalar ramp(Scalar value, Scalar target, Scalar rate_per_s) const {
+    return step_towards(value, target, rate_per_s * c_.step_s);
+  }
+  [[nodiscard]] bool uses_speed_control() const { return c_.strategy != ShiftStrategy::max_power; }
+  [[nodiscard]] bool clutch_reported_open(const SequencerInputs<Scalar>& in) const {
+    return in.clutch_capacity_nm < c_.clutch_open_threshold_nm;
+  }
+  void set_capacity(Scalar wanted);
+  void want_engine(InterventionMode mode, Scalar torque_nm, bool fast_path = false) {
+    wanted_ = {mode, torque_nm, fast_path};
+  }
+
+  Calibration<Scalar> c_{};
+  EngineHandshake<Scalar> handshake_{};
+  EngineRequest<Scalar> wanted_{};  // what this step's phase asks of the engine
+  SequencerOutputs<Scalar> out_{};
+  Scalar phase_time_s_{};
+  Scalar shift_time_s_{};
+  Scalar since_shift_s_{};
+  int aborts_in_shift_ = 0;
+  bool locked_ = false;  // Drive: the clutch is believed locked (launch logic otherwise)
+  // Clutch engagement profile.
+  Scalar slip_start_rad_s_{};
+  Scalar engage_duration_s_{};
+  // Engine request ramp state (torque cut, speed control, restore).
+  Scalar request_nm_{};
+  Scalar restore_from_nm_{};
+};
+
+}  // namespace flyshift::firmware

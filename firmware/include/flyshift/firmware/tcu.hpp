@@ -1,0 +1,127 @@
+// The TCU: the firmware's one entry point (DESIGN.md §2, "One control step").
+//
+//   frames in -> E2E/timeout supervision + decode -> signal conditioning -> FAT observer
+//   -> shift scheduler -> shift sequencer -> actuation -> safety monitor -> encode -> frames out
+//
+// `step` runs at the control rate (1 kHz by default) with the frames received since the
+// last step and the time; it returns the frames to send. Every signal crosses the DBC
+// contract through the generated codecs, so the same object runs on a microcontroller, on
+// SocketCAN, in SIL and in replay, and gives the same frames for the same inputs. All state
+// is in this object: place it in static storage (it allocates nothing, throws nothing).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "flyshift/firmware/calibration.hpp"
+#include "flyshift/firmware/observer.hpp"
+#include "flyshift/firmware/rx_supervision.hpp"
+#include "flyshift/firmware/safety_monitor.hpp"
+#include "flyshift/firmware/scheduler.hpp"
+#include "flyshift/firmware/sequencer.hpp"
+#include "flyshift/firmware/vehicle_signals.hpp"
+#include "flyshift/hal/can_frame.hpp"
+
+namespace flyshift::firmware {
+
+// The received messages, in this order in TcuDiagnostics::rx.
+enum class RxMessage : std::uint8_t {
+  engine_data = 0,
+  engine_status,
+  clutch_status,
+  gear_status,
+  primary_speed,
+  output_speed,
+  flywheel_speed,
+  driver_controls,
+  count,
+};
+inline constexpr std::size_t kRxMessageCount = static_cast<std::size_t>(RxMessage::count);
+
+// The transmitted messages (the TX whitelist), in this order.
+enum class TxMessage : std::uint8_t {
+  clutch_command = 0,
+  gear_command,
+  engine_request,
+  status,
+  estimates1,
+  estimates2,
+  faults,
+  count,
+};
+inline constexpr std::size_t kTxMessageCount = static_cast<std::size_t>(TxMessage::count);
+// At most one frame of each TX message per step.
+inline constexpr std::size_t kMaxTxFramesPerStep = kTxMessageCount;
+
+template <typename Scalar>
+struct TcuDiagnostics {
+  OperatingMode mode = OperatingMode::init;
+  FaultReport faults{};
+  CalibrationCheck calibration{};
+  VehicleSignals<Scalar> signals{};
+  ObserverEstimates<Scalar> estimates{};
+  SequencerOutputs<Scalar> sequencer{};
+  int scheduler_target = 0;
+  Scalar clutch_position_target_pct{};
+  std::array<RxCounters, kRxMessageCount> rx{};
+  std::array<bool, kRxMessageCount> rx_ok{};
+  std::uint32_t foreign_frames = 0;  // ids outside the contract's RX set
+  std::uint32_t timing_faults = 0;   // steps whose spacing was off by more than half a step
+  std::uint32_t tx_overflows = 0;    // frames that did not fit the caller's buffer
+  std::uint32_t tx_refused = 0;      // frames outside the TX whitelist (a programming error)
+  std::uint64_t steps = 0;
+};
+
+template <typename Scalar>
+class Tcu {
+ public:
+  // Validates and applies a calibration and restarts the TCU in Init. An invalid calibration
+  // is reported and leaves the TCU in SafeState (with the default calibration's numbers).
+  [[nodiscard]] CalibrationCheck configure(const Calibration<Scalar>& calibration);
+
+  // One control step at `now_ns` (monotonic). `received`: the frames since the last step.
+  // Writes at most kMaxTxFramesPerStep frames to `to_send`; returns how many.
+  [[nodiscard]] std::size_t step(std::int64_t now_ns, std::span<const hal::CanFrame> received,
+                                 std::span<hal::CanFrame> to_send);
+
+  [[nodiscard]] const TcuDiagnostics<Scalar>& diagnostics() const { return diag_; }
+  [[nodiscard]] const Calibration<Scalar>& calibration() const { return calibration_; }
+
+ private:
+  void start(std::int64_t now_ns);
+  void receive(const hal::CanFrame& frame, std::int64_t now_ns);
+  template <typename Message>
+  void accept(const hal::CanFrame& frame, std::int64_t now_ns, RxMessage which);
+  void condition(std::int64_t now_ns);
+  void control();
+  [[nodiscard]] std::size_t transmit(std::int64_t now_ns, std::span<hal::CanFrame> to_send);
+  template <typename Message>
+  [[nodiscard]] bool emit(typename Message::template Physical<Scalar> physical, TxMessage which,
+                          std::span<hal::CanFrame> to_send, std::size_t& written);
+  [[nodiscard]] RxSupervisor& rx(RxMessage which) { return rx_[static_cast<std::size_t>(which)]; }
+
+  Calibration<Scalar> calibration_{};
+  bool calibration_valid_ = false;
+  bool started_ = false;
+  FatObserver<Scalar> observer_{};
+  ShiftScheduler<Scalar> scheduler_{};
+  ShiftSequencer<Scalar> sequencer_{};
+  std::array<RxSupervisor, kRxMessageCount> rx_{};
+  VehicleSignals<Scalar> signals_{};
+  TcuDiagnostics<Scalar> diag_{};
+  std::array<std::int64_t, kTxMessageCount> next_tx_ns_{};
+  std::array<std::uint8_t, kTxMessageCount> tx_counter_{};
+  std::int64_t last_now_ns_ = 0;
+  std::int64_t last_output_sample_ns_ = 0;
+  bool have_output_sample_ = false;
+  bool paddle_up_before_ = false;
+  bool paddle_down_before_ = false;
+  Selector selector_{Selector::unknown};
+  int implausible_steps_ = 0;
+  Scalar limp_capacity_nm_{};
+  Scalar clutch_position_pct_{};
+};
+
+}  // namespace flyshift::firmware

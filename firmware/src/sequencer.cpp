@@ -1,0 +1,429 @@
+#include "flyshift/firmware/sequencer.hpp"
+
+#include "flyshift/firmware/fixed_point.hpp"
+
+namespace flyshift::firmware {
+
+namespace {
+constexpr double kRadSPerRpm = 3.14159265358979323846 / 30.0;
+}  // namespace
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::configure(const Calibration<Scalar>& calibration) {
+  c_ = calibration;
+  handshake_.configure(calibration);
+  reset(0);
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::reset(int engaged_gear) {
+  out_ = SequencerOutputs<Scalar>{};
+  out_.gear_target = engaged_gear;
+  out_.from_gear = engaged_gear;
+  out_.to_gear = engaged_gear;
+  handshake_.reset();
+  wanted_ = {};
+  phase_time_s_ = Scalar{};
+  shift_time_s_ = Scalar{};
+  since_shift_s_ = c_.min_time_between_shifts_s;
+  aborts_in_shift_ = 0;
+  locked_ = false;
+  request_nm_ = Scalar{};
+  restore_from_nm_ = Scalar{};
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::enter_safe_state() {
+  out_.clutch_capacity_nm = Scalar{};
+  out_.clutch_open = true;
+  out_.gear_request = GearRequest::hold;
+  out_.engine = {};
+  out_.phase = ShiftPhase::abort;
+  out_.shift_in_progress = false;
+  out_.lockup_commanded = false;
+  out_.safe_state = true;
+  handshake_.reset();
+  locked_ = false;
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::enter(ShiftPhase phase) {
+  out_.phase = phase;
+  phase_time_s_ = Scalar{};
+}
+
+template <typename Scalar>
+Scalar ShiftSequencer<Scalar>::slip_of(const SequencerInputs<Scalar>& in, int gear) const {
+  if (gear < 1 || gear > kGearCount) return Scalar{};
+  return in.w_e_rad_s - c_.gear_ratios[static_cast<std::size_t>(gear - 1)] * in.w_l_rad_s;
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::set_capacity(Scalar wanted) {
+  Scalar capacity = clamp_of(wanted, Scalar{}, c_.clutch_hold_capacity_nm);
+  // Comfort limits the rate of the clutch command, hence the jerk it can cause.
+  if (c_.strategy == ShiftStrategy::comfort && out_.phase != ShiftPhase::abort) {
+    capacity = ramp(out_.clutch_capacity_nm, capacity, c_.comfort_capacity_rate_nm_s);
+  }
+  out_.clutch_capacity_nm = capacity;
+  out_.clutch_open = !(Scalar{} < capacity);
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::start_shift(const SequencerInputs<Scalar>& in) {
+  out_.from_gear = in.engaged_gear;
+  out_.to_gear = in.target_gear;
+  out_.direction = in.target_gear > in.engaged_gear ? ShiftDirection::up : ShiftDirection::down;
+  out_.shift_in_progress = true;
+  out_.last_abort = AbortCause::none;
+  shift_time_s_ = Scalar{};
+  aborts_in_shift_ = 0;
+  handshake_.rearm();
+  request_nm_ = in.T_driver_nm;
+  enter(ShiftPhase::clutch_release);
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::abort_shift(AbortCause cause) {
+  out_.last_abort = cause;
+  ++aborts_in_shift_;
+  enter(ShiftPhase::abort);
+}
+
+template <typename Scalar>
+const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInputs<Scalar>& in,
+                                                             const FatObserver<Scalar>& observer) {
+  out_.lockup_commanded = false;
+  wanted_ = {};
+  if (out_.safe_state) {
+    enter_safe_state();
+    out_.gear_target = in.engaged_gear;
+    return out_;
+  }
+  since_shift_s_ = min_of(since_shift_s_ + c_.step_s, from_double<Scalar>(1000.0));
+  phase_time_s_ += c_.step_s;
+  if (out_.shift_in_progress && out_.phase != ShiftPhase::abort) {
+    shift_time_s_ += c_.step_s;
+    if (!in.feedback_ok) {
+      abort_shift(AbortCause::feedback_lost);
+    } else if (c_.shift_timeout_s < shift_time_s_) {
+      abort_shift(AbortCause::shift_timeout);
+    }
+  }
+  switch (out_.phase) {
+    case ShiftPhase::drive:
+      step_drive(in);
+      break;
+    case ShiftPhase::clutch_release:
+      step_release(in, observer);
+      break;
+    case ShiftPhase::neutral:
+      set_capacity(Scalar{});
+      out_.gear_request = GearRequest::disengage;
+      out_.gear_target = 0;
+      want_engine(out_.engine.mode, request_nm_);  // keep the release phase's request
+      if (in.neutral && in.engaged_gear == 0) {
+        enter(ShiftPhase::gear_engage);
+      } else if (c_.neutral_timeout_s < phase_time_s_) {
+        abort_shift(AbortCause::neutral_timeout);
+      }
+      break;
+    case ShiftPhase::gear_engage:
+      set_capacity(Scalar{});
+      out_.gear_target = out_.to_gear;
+      // The synchroniser may only work against an open clutch.
+      out_.gear_request = clutch_reported_open(in) ? GearRequest::engage : GearRequest::hold;
+      want_engine(out_.engine.mode, request_nm_);
+      if (in.engaged_gear == out_.to_gear) {
+        out_.gear_request = GearRequest::hold;
+        if (uses_speed_control() && handshake_.available()) {
+          enter(ShiftPhase::ratio_change);
+        } else {
+          begin_engagement(in, observer);
+        }
+      } else if (c_.gear_engage_timeout_s < phase_time_s_) {
+        abort_shift(AbortCause::gear_engage_timeout);
+      }
+      break;
+    case ShiftPhase::ratio_change:
+      step_ratio_change(in, observer);
+      break;
+    case ShiftPhase::clutch_engage:
+      step_clutch_engage(in, observer);
+      break;
+    case ShiftPhase::torque_restore:
+      step_torque_restore(in);
+      break;
+    case ShiftPhase::abort:
+      step_abort(in, observer);
+      break;
+  }
+  if (out_.safe_state) {
+    enter_safe_state();
+    return out_;
+  }
+  handshake_.update(wanted_, in.intervention_acknowledged, in.engine_available);
+  out_.engine = handshake_.request();
+  const int slip_gear = out_.shift_in_progress ? out_.to_gear : in.engaged_gear;
+  out_.slip_rad_s = slip_of(in, slip_gear);
+  return out_;
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = in.engaged_gear;
+  out_.direction = ShiftDirection::none;
+  out_.from_gear = in.engaged_gear;
+  out_.to_gear = in.engaged_gear;
+  const Scalar engine_rpm = in.w_e_rad_s / from_double<Scalar>(kRadSPerRpm);
+  if (!in.drive_selected) {
+    // Neutral selected: open the clutch, then take the gear out.
+    locked_ = false;
+    set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
+    if (clutch_reported_open(in) && out_.clutch_open && in.engaged_gear != 0) {
+      out_.gear_request = GearRequest::disengage;
+      out_.gear_target = 0;
+    }
+    return;
+  }
+  if (in.engaged_gear == 0) {
+    // Drive selected in neutral: engage the scheduler's gear (first at a standstill) with
+    // the clutch open.
+    locked_ = false;
+    set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
+    if (clutch_reported_open(in) && out_.clutch_open) {
+      out_.gear_request = GearRequest::engage;
+      out_.gear_target = in.target_gear >= 1 ? in.target_gear : 1;
+    }
+    return;
+  }
+  const Scalar slip = abs_of(slip_of(in, in.engaged_gear));
+  const Scalar lockup_slip = c_.lockup_slip_rpm * from_double<Scalar>(kRadSPerRpm);
+  if (locked_) {
+    if (engine_rpm < c_.stall_protect_rpm || from_double<Scalar>(4.0) * lockup_slip < slip) {
+      locked_ = false;  // stall protection, or the clutch broke away: launch logic
+    } else {
+      set_capacity(
+          ramp(out_.clutch_capacity_nm, c_.clutch_hold_capacity_nm, c_.clutch_apply_rate_nm_s));
+      if (in.allow_shift && in.feedback_ok && in.target_gear >= 1 &&
+          (in.target_gear == in.engaged_gear + 1 || in.target_gear == in.engaged_gear - 1)) {
+        start_shift(in);
+      }
+      return;
+    }
+  }
+  // Launch: the clutch follows the engine speed, so the engine can neither stall nor race.
+  const Scalar launch = c_.launch_capacity_per_rpm * (engine_rpm - c_.launch_engage_rpm);
+  if (slip < lockup_slip && c_.stall_protect_rpm < engine_rpm) {
+    // Synchronous: lock (at start-up the clutch may already be closed).
+    locked_ = true;
+    out_.lockup_commanded = !(c_.clutch_open_threshold_nm < in.clutch_capacity_nm);
+    set_capacity(max_of(launch, max_of(out_.clutch_capacity_nm, in.clutch_capacity_nm)));
+    return;
+  }
+  set_capacity(launch);
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::step_release(const SequencerInputs<Scalar>& in,
+                                          const FatObserver<Scalar>& observer) {
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = out_.from_gear;
+  if (phase_time_s_ < c_.step_s + c_.step_s && c_.strategy != ShiftStrategy::amt_baseline) {
+    // Entry: drop straight to a little above the torque the clutch carries, so the release
+    // ramp starts where the clutch begins to slip.
+    const Scalar carried = abs_of(observer.estimates().T_cl_nm) * from_double<Scalar>(1.1) +
+                           c_.clutch_open_threshold_nm;
+    out_.clutch_capacity_nm = min_of(out_.clutch_capacity_nm, carried);
+  }
+  if (c_.strategy == ShiftStrategy::amt_baseline) {
+    // A conventional AMT cuts the engine torque while the clutch opens.
+    const Scalar cut_rate =
+        max_of(abs_of(in.T_driver_nm), from_double<Scalar>(10.0)) / c_.torque_cut_time_s;
+    request_nm_ = ramp(request_nm_, Scalar{}, cut_rate);
+    want_engine(InterventionMode::set, request_nm_);
+  }
+  set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
+  if (out_.clutch_open && clutch_reported_open(in)) {
+    enter(ShiftPhase::neutral);
+  } else if (c_.release_timeout_s < phase_time_s_) {
+    abort_shift(AbortCause::release_timeout);
+  }
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::step_ratio_change(const SequencerInputs<Scalar>& in,
+                                               const FatObserver<Scalar>& observer) {
+  set_capacity(Scalar{});
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = out_.to_gear;
+  const Scalar tau = observer.gear_ratio(out_.to_gear);
+  const Scalar w_target = tau * in.w_l_rad_s;
+  // Engine speed loop: w_e' = tau w_l' + k (w_target - w_e). The model (T_cl = 0) gives
+  // w_e' linear in the engine torque; solve for the torque.
+  Scalar w_e_dot_0{};
+  Scalar w_l_dot_0{};
+  Scalar w_e_dot_1{};
+  Scalar w_l_dot_1{};
+  const Scalar one = from_double<Scalar>(1.0);
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, Scalar{}, Scalar{}, out_.to_gear, w_e_dot_0,
+                            w_l_dot_0);
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, one, Scalar{}, out_.to_gear, w_e_dot_1,
+                            w_l_dot_1);
+  const Scalar wanted_w_e_dot =
+      tau * w_l_dot_0 + c_.engine_speed_gain_1_s * (w_target - in.w_e_rad_s);
+  const Scalar per_nm = w_e_dot_1 - w_e_dot_0;
+  request_nm_ = Scalar{} < per_nm ? (wanted_w_e_dot - w_e_dot_0) / per_nm : in.T_driver_nm;
+  request_nm_ = clamp_of(request_nm_, c_.engine_request_min_nm, c_.engine_request_max_nm);
+  want_engine(InterventionMode::set, request_nm_, true);
+  const Scalar exit_slip = c_.min_slip_exit_rpm * from_double<Scalar>(kRadSPerRpm);
+  if (abs_of(slip_of(in, out_.to_gear)) < exit_slip || !handshake_.available() ||
+      c_.ratio_change_timeout_s < phase_time_s_) {
+    // On a timeout or a silent ECU the slip loop alone finishes the synchronisation.
+    begin_engagement(in, observer);
+  }
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
+                                              const FatObserver<Scalar>& observer) {
+  slip_start_rad_s_ = slip_of(in, out_.to_gear);
+  engage_duration_s_ =
+      c_.strategy == ShiftStrategy::comfort ? c_.comfort_engage_time_s : c_.engage_time_s;
+  // Time the closing with the observer's prediction: the profile's initial slip rate
+  // (2 s0 / T) must be reachable with about 70 % of the hold capacity.
+  Scalar w_e_dot_0{};
+  Scalar w_l_dot_0{};
+  Scalar w_e_dot_1{};
+  Scalar w_l_dot_1{};
+  const Scalar tau = observer.gear_ratio(out_.to_gear);
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, Scalar{}, out_.to_gear,
+                            w_e_dot_0, w_l_dot_0);
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, from_double<Scalar>(1.0),
+                            out_.to_gear, w_e_dot_1, w_l_dot_1);
+  const Scalar a = w_e_dot_0 - tau * w_l_dot_0;
+  const Scalar b = (w_e_dot_1 - tau * w_l_dot_1) - a;
+  const Scalar sign =
+      slip_start_rad_s_ < Scalar{} ? from_double<Scalar>(-1.0) : from_double<Scalar>(1.0);
+  const Scalar usable = from_double<Scalar>(0.7) * c_.clutch_hold_capacity_nm;
+  const Scalar reachable_rate =
+      -(a + b * sign * usable) * sign;  // slip decay rate, > 0 if reachable
+  if (Scalar{} < reachable_rate) {
+    const Scalar needed = from_double<Scalar>(2.0) * abs_of(slip_start_rad_s_) / reachable_rate;
+    engage_duration_s_ = max_of(engage_duration_s_, min_of(needed, c_.clutch_engage_timeout_s));
+  }
+  restore_from_nm_ = handshake_.state() == HandshakeState::active ? request_nm_ : in.T_driver_nm;
+  enter(ShiftPhase::clutch_engage);
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& in,
+                                                const FatObserver<Scalar>& observer) {
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = out_.to_gear;
+  const Scalar one = from_double<Scalar>(1.0);
+  const Scalar tau = observer.gear_ratio(out_.to_gear);
+  const Scalar progress = clamp_of(phase_time_s_ / engage_duration_s_, Scalar{}, one);
+  const Scalar remaining = one - progress;
+  const Scalar s_ref = slip_start_rad_s_ * remaining * remaining;
+  const Scalar s_ref_dot =
+      -from_double<Scalar>(2.0) * slip_start_rad_s_ * remaining / engage_duration_s_;
+  const Scalar slip = slip_of(in, out_.to_gear);
+  const Scalar wanted_slip_dot = s_ref_dot + c_.slip_gain_1_s * (s_ref - slip);
+  // The engine: the speed-control strategies hand the torque back to the driver over the
+  // engagement; max_power never took it.
+  if (handshake_.state() == HandshakeState::active ||
+      handshake_.state() == HandshakeState::requested) {
+    request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
+    want_engine(InterventionMode::set, request_nm_);
+  }
+  Scalar w_e_dot_0{};
+  Scalar w_l_dot_0{};
+  Scalar w_e_dot_1{};
+  Scalar w_l_dot_1{};
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, Scalar{}, out_.to_gear,
+                            w_e_dot_0, w_l_dot_0);
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, one, out_.to_gear, w_e_dot_1,
+                            w_l_dot_1);
+  const Scalar a = w_e_dot_0 - tau * w_l_dot_0;
+  const Scalar b = (w_e_dot_1 - tau * w_l_dot_1) - a;  // < 0: clutch torque reduces the slip
+  const Scalar T_cl = b < Scalar{} ? (wanted_slip_dot - a) / b : Scalar{};
+  // The clutch transmits its capacity in the direction of the slip: a torque of the other
+  // sign is out of its reach.
+  const Scalar capacity = slip < Scalar{} ? -T_cl : T_cl;
+  set_capacity(max_of(capacity, Scalar{}));
+  const Scalar lockup_slip = c_.lockup_slip_rpm * from_double<Scalar>(kRadSPerRpm);
+  if (abs_of(slip) < lockup_slip && (abs_of(s_ref) < lockup_slip || !(progress < one))) {
+    // Lock-up: the torque that keeps the slip at zero, with a margin, then the ramp to hold.
+    const Scalar T_lock = b < Scalar{} ? -a / b : out_.clutch_capacity_nm;
+    out_.clutch_capacity_nm =
+        clamp_of(max_of(out_.clutch_capacity_nm, c_.lockup_margin * abs_of(T_lock)), Scalar{},
+                 c_.clutch_hold_capacity_nm);
+    out_.clutch_open = false;
+    out_.lockup_commanded = true;
+    restore_from_nm_ = request_nm_;
+    enter(ShiftPhase::torque_restore);
+  } else if (c_.clutch_engage_timeout_s < phase_time_s_) {
+    abort_shift(AbortCause::clutch_engage_timeout);
+  }
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::step_torque_restore(const SequencerInputs<Scalar>& in) {
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = out_.to_gear;
+  const Scalar rate = c_.strategy == ShiftStrategy::comfort ? c_.comfort_capacity_rate_nm_s
+                                                            : c_.clutch_apply_rate_nm_s;
+  set_capacity(ramp(out_.clutch_capacity_nm, c_.clutch_hold_capacity_nm, rate));
+  const Scalar progress =
+      min_of(phase_time_s_ / c_.torque_restore_time_s, from_double<Scalar>(1.0));
+  const bool intervening = handshake_.state() == HandshakeState::active ||
+                           handshake_.state() == HandshakeState::requested;
+  if (intervening && progress < from_double<Scalar>(1.0)) {
+    request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
+    want_engine(InterventionMode::set, request_nm_);
+  }
+  const bool capacity_done = !(out_.clutch_capacity_nm < c_.clutch_hold_capacity_nm);
+  if ((capacity_done && !(progress < from_double<Scalar>(1.0))) ||
+      c_.torque_restore_time_s + from_double<Scalar>(1.0) < phase_time_s_) {
+    locked_ = true;
+    out_.shift_in_progress = false;
+    out_.direction = ShiftDirection::none;
+    since_shift_s_ = Scalar{};
+    enter(ShiftPhase::drive);
+  }
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::step_abort(const SequencerInputs<Scalar>& in,
+                                        const FatObserver<Scalar>& observer) {
+  // Open the clutch, drop the request, hold the gear; then recover.
+  set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = in.engaged_gear;
+  if (!(out_.clutch_open && clutch_reported_open(in)) ||
+      phase_time_s_ < from_double<Scalar>(0.05)) {
+    return;
+  }
+  if (!in.feedback_ok) return;  // coast with the clutch open until the feedback is back
+  if (aborts_in_shift_ >= 2) {
+    out_.safe_state = true;
+    return;
+  }
+  shift_time_s_ = Scalar{};
+  request_nm_ = in.T_driver_nm;
+  if (in.engaged_gear != 0) {
+    out_.to_gear = in.engaged_gear;
+    begin_engagement(in, observer);
+  } else {
+    enter(ShiftPhase::gear_engage);
+    out_.to_gear = out_.from_gear;
+  }
+}
+
+template class ShiftSequencer<double>;
+template class ShiftSequencer<float>;
+template class ShiftSequencer<Q40_24>;
+
+}  // namespace flyshift::firmware

@@ -1,0 +1,502 @@
+#include "flyshift/firmware/tcu.hpp"
+
+#include "flyshift/can/flyshift.hpp"
+#include "flyshift/firmware/fixed_point.hpp"
+#include "flyshift/firmware/fixed_point_can.hpp"
+
+namespace flyshift::firmware {
+
+namespace {
+
+namespace can = flyshift::can;
+
+constexpr double kRadSPerRpm = 3.14159265358979323846 / 30.0;
+constexpr std::int64_t kNsPerMs = 1'000'000;
+
+// Phase offsets of the TX schedule (ms), so the messages do not all leave in one step.
+constexpr std::array<std::int64_t, kTxMessageCount> kTxOffsetMs = {0, 1, 2, 3, 4, 6, 8};
+constexpr std::array<std::uint32_t, kTxMessageCount> kTxIds = {
+    can::TCU_ClutchCommand::kFrameId, can::TCU_GearCommand::kFrameId,
+    can::TCU_EngineRequest::kFrameId, can::TCU_Status::kFrameId,
+    can::TCU_Estimates1::kFrameId,    can::TCU_Estimates2::kFrameId,
+    can::TCU_Faults::kFrameId,
+};
+constexpr std::array<std::uint32_t, kTxMessageCount> kTxCycleMs = {
+    can::TCU_ClutchCommand::kCycleTime_ms, can::TCU_GearCommand::kCycleTime_ms,
+    can::TCU_EngineRequest::kCycleTime_ms, can::TCU_Status::kCycleTime_ms,
+    can::TCU_Estimates1::kCycleTime_ms,    can::TCU_Estimates2::kCycleTime_ms,
+    can::TCU_Faults::kCycleTime_ms,
+};
+constexpr std::array<std::uint32_t, kRxMessageCount> kRxCycleMs = {
+    can::ECU_EngineData::kCycleTime_ms,    can::ECU_EngineStatus::kCycleTime_ms,
+    can::CLU_ClutchStatus::kCycleTime_ms,  can::GEA_GearStatus::kCycleTime_ms,
+    can::SPD_PrimarySpeed::kCycleTime_ms,  can::SPD_OutputSpeed::kCycleTime_ms,
+    can::SPD_FlywheelSpeed::kCycleTime_ms, can::DRV_DriverControls::kCycleTime_ms,
+};
+
+template <typename Scalar>
+constexpr Scalar rpm_to_rad_s(Scalar rpm) {
+  return rpm * from_double<Scalar>(kRadSPerRpm);
+}
+template <typename Scalar>
+constexpr Scalar rad_s_to_rpm(Scalar w) {
+  return w / from_double<Scalar>(kRadSPerRpm);
+}
+
+// Every value leaves the step finite: NaN (float only) becomes zero.
+template <typename Scalar>
+constexpr Scalar finite_or_zero(Scalar value) {
+  if constexpr (std::is_floating_point_v<Scalar>) {
+    const Scalar huge = std::numeric_limits<Scalar>::max();
+    if (!(value >= -huge && value <= huge)) return Scalar{};
+  }
+  return value;
+}
+
+bool quality_usable(unsigned quality) {
+  return quality <= 1U;
+}  // Valid or Degraded
+
+}  // namespace
+
+template <typename Scalar>
+CalibrationCheck Tcu<Scalar>::configure(const Calibration<Scalar>& calibration) {
+  const CalibrationCheck check = validate(calibration);
+  calibration_valid_ = check.ok();
+  calibration_ = calibration_valid_ ? calibration : Calibration<Scalar>{};
+  observer_.configure(calibration_);
+  scheduler_.configure(calibration_);
+  sequencer_.configure(calibration_);
+  if (!calibration_valid_) sequencer_.enter_safe_state();
+  diag_ = TcuDiagnostics<Scalar>{};
+  diag_.calibration = check;
+  signals_ = VehicleSignals<Scalar>{};
+  started_ = false;
+  return check;
+}
+
+template <typename Scalar>
+void Tcu<Scalar>::start(std::int64_t now_ns) {
+  for (std::size_t k = 0; k < kRxMessageCount; ++k) {
+    rx_[k].configure(kRxCycleMs[k], true);
+    rx_[k].reset(now_ns);
+  }
+  for (std::size_t k = 0; k < kTxMessageCount; ++k) {
+    next_tx_ns_[k] = now_ns + kTxOffsetMs[k] * kNsPerMs;
+    tx_counter_[k] = 0;
+  }
+  last_now_ns_ = now_ns;
+  have_output_sample_ = false;
+  started_ = true;
+}
+
+template <typename Scalar>
+template <typename Message>
+void Tcu<Scalar>::accept(const hal::CanFrame& frame, std::int64_t now_ns, RxMessage which) {
+  if (rx(which).template check<Message>(frame, now_ns) != RxVerdict::accepted) return;
+  typename Message::template Physical<Scalar> m{};
+  // Out-of-range raw values are kept by decode() and flagged; the plausibility checks
+  // below judge them. A length error cannot happen after check().
+  static_cast<void>(Message::unpack(frame.payload(), m));
+  VehicleSignals<Scalar>& s = signals_;
+  if constexpr (std::is_same_v<Message, can::ECU_EngineData>) {
+    s.engine_running = m.EngineRunning;
+    s.engine_speed_valid = m.EngineSpeedValid;
+    s.engine_torque_valid = m.EngineTorqueValid;
+    s.w_e_rad_s = rpm_to_rad_s(m.EngineSpeed_rpm);
+    s.T_e_nm = m.EngineTorqueActual_Nm;
+    s.T_driver_nm = m.EngineTorqueDriverDemand_Nm;
+  } else if constexpr (std::is_same_v<Message, can::ECU_EngineStatus>) {
+    s.intervention_active = m.TorqueInterventionActive;
+    s.engine_fault_state = static_cast<std::uint8_t>(m.EngineFaultState);
+    s.pedal = clamp_of(m.AcceleratorPedal_pct / from_double<Scalar>(100.0), Scalar{},
+                       from_double<Scalar>(1.0));
+    s.T_e_max_nm = m.EngineTorqueMaxAvailable_Nm;
+  } else if constexpr (std::is_same_v<Message, can::CLU_ClutchStatus>) {
+    s.clutch_capacity_nm = m.ClutchCapacityMeasured_Nm;
+    s.clutch_position_pct = m.ClutchPosition_pct;
+    s.clutch_fault = m.ClutchFaultActive;
+  } else if constexpr (std::is_same_v<Message, can::GEA_GearStatus>) {
+    const auto gear = static_cast<int>(m.GearEngaged);
+    s.gear_report_valid = gear >= 0 && gear <= kGearCount && !(gear != 0 && m.GearNeutral);
+    s.engaged_gear = s.gear_report_valid ? gear : 0;
+    s.gear_neutral = m.GearNeutral;
+    s.gear_synchronising = m.GearSynchronising;
+    s.gear_fault = m.GearFaultActive;
+  } else if constexpr (std::is_same_v<Message, can::SPD_PrimarySpeed>) {
+    s.primary_speed_valid = quality_usable(static_cast<unsigned>(m.PrimarySpeedQuality));
+    s.w_p_rad_s = rpm_to_rad_s(m.PrimaryShaftSpeed_rpm);
+  } else if constexpr (std::is_same_v<Message, can::SPD_OutputSpeed>) {
+    s.output_speed_valid = quality_usable(static_cast<unsigned>(m.OutputSpeedQuality));
+    s.w_l_rad_s = rpm_to_rad_s(m.OutputShaftSpeed_rpm);
+  } else if constexpr (std::is_same_v<Message, can::SPD_FlywheelSpeed>) {
+    s.flywheel_speed_valid = quality_usable(static_cast<unsigned>(m.FlywheelSpeedQuality));
+    s.w_f_measured_rad_s = rpm_to_rad_s(m.FlywheelSpeed_rpm);
+  } else if constexpr (std::is_same_v<Message, can::DRV_DriverControls>) {
+    const auto selector = static_cast<unsigned>(m.SelectorPosition);
+    s.selector = selector <= 4U ? static_cast<Selector>(selector) : Selector::unknown;
+    s.kickdown = m.KickdownSwitch;
+    s.paddle_up = m.PaddleUp;
+    s.paddle_down = m.PaddleDown;
+    s.brake_switch = m.BrakePedalSwitch;
+    s.brake_bar = m.BrakePressure_bar;
+  }
+}
+
+template <typename Scalar>
+void Tcu<Scalar>::receive(const hal::CanFrame& frame, std::int64_t now_ns) {
+  if (frame.is_extended() || frame.is_error()) {
+    ++diag_.foreign_frames;
+    return;
+  }
+  switch (frame.id) {
+    case can::ECU_EngineData::kFrameId:
+      accept<can::ECU_EngineData>(frame, now_ns, RxMessage::engine_data);
+      break;
+    case can::ECU_EngineStatus::kFrameId:
+      accept<can::ECU_EngineStatus>(frame, now_ns, RxMessage::engine_status);
+      break;
+    case can::CLU_ClutchStatus::kFrameId:
+      accept<can::CLU_ClutchStatus>(frame, now_ns, RxMessage::clutch_status);
+      break;
+    case can::GEA_GearStatus::kFrameId:
+      accept<can::GEA_GearStatus>(frame, now_ns, RxMessage::gear_status);
+      break;
+    case can::SPD_PrimarySpeed::kFrameId:
+      accept<can::SPD_PrimarySpeed>(frame, now_ns, RxMessage::primary_speed);
+      break;
+    case can::SPD_OutputSpeed::kFrameId:
+      accept<can::SPD_OutputSpeed>(frame, now_ns, RxMessage::output_speed);
+      break;
+    case can::SPD_FlywheelSpeed::kFrameId:
+      accept<can::SPD_FlywheelSpeed>(frame, now_ns, RxMessage::flywheel_speed);
+      break;
+    case can::DRV_DriverControls::kFrameId:
+      accept<can::DRV_DriverControls>(frame, now_ns, RxMessage::driver_controls);
+      break;
+    default:
+      ++diag_.foreign_frames;  // our own TX echoed, other nodes, a babbler: not ours to read
+      break;
+  }
+}
+
+template <typename Scalar>
+std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame> received,
+                              std::span<hal::CanFrame> to_send) {
+  if (!started_) start(now_ns);
+  // The time step is checked: a step late or early by more than half a period is counted
+  // (the control laws use the calibrated period; the timeouts use the real time).
+  const std::int64_t period_ns =
+      static_cast<std::int64_t>(to_double(calibration_.step_s) * 1e9 + 0.5);
+  if (diag_.steps > 0) {
+    const std::int64_t spacing = now_ns - last_now_ns_;
+    if (spacing < period_ns / 2 || spacing > period_ns + period_ns / 2) ++diag_.timing_faults;
+  }
+  if (now_ns < last_now_ns_) now_ns = last_now_ns_;  // time never runs backwards in here
+  last_now_ns_ = now_ns;
+  ++diag_.steps;
+
+  for (RxSupervisor& supervisor : rx_)
+    supervisor.begin_step();
+  for (const hal::CanFrame& frame : received)
+    receive(frame, now_ns);
+  for (RxSupervisor& supervisor : rx_)
+    supervisor.end_step(now_ns);
+  condition(now_ns);
+  control();
+  return transmit(now_ns, to_send);
+}
+
+template <typename Scalar>
+void Tcu<Scalar>::condition(std::int64_t now_ns) {
+  VehicleSignals<Scalar>& s = signals_;
+  // Observer: the speeds as measured; a new output-speed sample drives its update.
+  ObserverInputs<Scalar> in{};
+  in.w_e_rad_s = s.w_e_rad_s;
+  in.w_p_rad_s = s.w_p_rad_s;
+  in.w_l_rad_s = s.w_l_rad_s;
+  in.T_e_reported_nm = s.T_e_nm;
+  in.clutch_capacity_nm = s.clutch_capacity_nm;
+  in.gear = s.engaged_gear;
+  in.speeds_fresh = rx(RxMessage::output_speed).fresh() && s.output_speed_valid &&
+                    rx(RxMessage::engine_data).ok() && s.engine_speed_valid;
+  if (in.speeds_fresh) {
+    const std::int64_t dt_ns = have_output_sample_ ? now_ns - last_output_sample_ns_ : 0;
+    in.dt_since_sample_s = from_double<Scalar>(static_cast<double>(dt_ns) * 1e-9);
+    last_output_sample_ns_ = now_ns;
+    have_output_sample_ = true;
+  }
+  ObserverTopology topology = ObserverTopology::slipping;
+  const Scalar lockup_slip = rpm_to_rad_s(calibration_.lockup_slip_rpm);
+  if (s.engaged_gear == 0) {
+    topology = ObserverTopology::neutral;
+  } else if (s.clutch_capacity_nm < calibration_.clutch_open_threshold_nm) {
+    topology = ObserverTopology::open;
+  } else if (abs_of(s.w_e_rad_s - s.w_p_rad_s) < lockup_slip) {
+    topology = ObserverTopology::locked;
+  }
+  observer_.update(in, topology);
+
+  // Plausibility: the flywheel sensor against the kinematics (eq. 6), the primary shaft
+  // against the output through the engaged gear. 50 ms of disagreement make a fault.
+  bool plausible = true;
+  const ObserverEstimates<Scalar>& e = observer_.estimates();
+  if (calibration_.has_planetary && s.flywheel_speed_valid) {
+    const Scalar tolerance =
+        from_double<Scalar>(20.0) + from_double<Scalar>(0.05) * abs_of(e.w_f_rad_s);
+    if (tolerance < abs_of(s.w_f_measured_rad_s - e.w_f_rad_s)) plausible = false;
+  }
+  if (s.engaged_gear != 0 && s.primary_speed_valid && s.output_speed_valid) {
+    const Scalar expected = observer_.gear_ratio(s.engaged_gear) * s.w_l_rad_s;
+    const Scalar tolerance =
+        from_double<Scalar>(20.0) + from_double<Scalar>(0.05) * abs_of(expected);
+    if (tolerance < abs_of(s.w_p_rad_s - expected)) plausible = false;
+  }
+  implausible_steps_ = plausible ? 0 : min_of(implausible_steps_ + 1, 1000);
+}
+
+template <typename Scalar>
+void Tcu<Scalar>::control() {
+  const VehicleSignals<Scalar>& s = signals_;
+  const auto ok = [this](RxMessage which) { return rx(which).ok(); };
+  MonitorInputs monitor{};
+  monitor.calibration_valid = calibration_valid_;
+  monitor.sequencer_safe_state = sequencer_.outputs().safe_state;
+  monitor.shift_aborted = sequencer_.outputs().last_abort != AbortCause::none;
+  bool all_received = true;
+  for (const RxSupervisor& supervisor : rx_)
+    all_received = all_received && supervisor.received_once();
+  monitor.all_received_once = all_received;
+  monitor.engine_data_ok = ok(RxMessage::engine_data) && s.engine_speed_valid;
+  monitor.engine_status_ok = ok(RxMessage::engine_status);
+  monitor.engine_degraded = s.engine_fault_state >= 2U && s.engine_fault_state != 7U;
+  monitor.clutch_status_ok = ok(RxMessage::clutch_status);
+  monitor.gear_status_ok = ok(RxMessage::gear_status) && s.gear_report_valid;
+  monitor.output_speed_ok = ok(RxMessage::output_speed) && s.output_speed_valid;
+  monitor.primary_speed_ok = ok(RxMessage::primary_speed) && s.primary_speed_valid;
+  monitor.flywheel_speed_ok =
+      !calibration_.has_planetary || (ok(RxMessage::flywheel_speed) && s.flywheel_speed_valid);
+  monitor.speeds_plausible = implausible_steps_ < 50;
+  monitor.driver_controls_ok = ok(RxMessage::driver_controls);
+  monitor.clutch_fault = s.clutch_fault;
+  monitor.gear_fault = s.gear_fault;
+  const RxCounters& ecu = rx(RxMessage::engine_data).counters();
+  monitor.ecu_e2e_errors = ecu.bad_crc + ecu.wrong_sequence > 0U && !ok(RxMessage::engine_data);
+  const MonitorOutputs verdict = evaluate_safety(monitor);
+  const OperatingMode mode = verdict.mode;
+
+  if (monitor.driver_controls_ok) selector_ = s.selector;
+  const Selector selector = selector_;
+  const bool drive_selected = selector == Selector::drive || selector == Selector::manual;
+
+  SchedulerInputs<Scalar> sched{};
+  sched.gear = s.engaged_gear;
+  sched.v_kmh = s.w_l_rad_s * calibration_.wheel_radius_m / calibration_.final_drive_ratio *
+                from_double<Scalar>(3.6);
+  sched.pedal = s.pedal;
+  sched.engine_rpm = rad_s_to_rpm(s.w_e_rad_s);
+  sched.grade_pct = observer_.estimates().grade_pct;
+  sched.brake_bar = s.brake_bar;
+  sched.time_since_last_shift_s = sequencer_.time_since_last_shift_s();
+  sched.manual = selector == Selector::manual;
+  sched.paddle_up = s.paddle_up && !paddle_up_before_;
+  sched.paddle_down = s.paddle_down && !paddle_down_before_;
+  paddle_up_before_ = s.paddle_up;
+  paddle_down_before_ = s.paddle_down;
+  sched.kickdown = s.kickdown;
+  const bool mode_allows_shifts = mode == OperatingMode::normal || mode == OperatingMode::degraded;
+  sched.shifts_allowed = mode_allows_shifts && monitor.driver_controls_ok;
+  const int target = scheduler_.target(sched);
+
+  if (mode == OperatingMode::safe_state) {
+    sequencer_.enter_safe_state();
+  } else if (mode != OperatingMode::init) {
+    SequencerInputs<Scalar> seq{};
+    seq.target_gear = target;
+    seq.engaged_gear = s.engaged_gear;
+    seq.neutral = s.gear_neutral;
+    seq.w_e_rad_s = s.w_e_rad_s;
+    seq.w_l_rad_s = s.w_l_rad_s;
+    seq.clutch_capacity_nm = s.clutch_capacity_nm;
+    seq.T_driver_nm = s.T_driver_nm;
+    seq.T_e_nm = s.T_e_nm;
+    seq.intervention_acknowledged = s.intervention_active;
+    seq.engine_available = monitor.engine_status_ok && !monitor.engine_degraded;
+    seq.allow_shift = mode_allows_shifts;
+    seq.feedback_ok = mode != OperatingMode::limp_home;
+    seq.drive_selected = drive_selected;
+    const Scalar held_capacity = sequencer_.outputs().clutch_capacity_nm;
+    const bool was_in_drive = sequencer_.outputs().phase == ShiftPhase::drive;
+    sequencer_.step(seq, observer_);
+    // LimpHome in Drive: hold what the clutch has; the launch logic needs feedback.
+    limp_capacity_nm_ = (mode == OperatingMode::limp_home && was_in_drive)
+                            ? held_capacity
+                            : sequencer_.outputs().clutch_capacity_nm;
+  }
+  diag_.mode = mode;
+  diag_.faults = verdict.faults;
+  diag_.signals = s;
+  diag_.estimates = observer_.estimates();
+  diag_.sequencer = sequencer_.outputs();
+  diag_.scheduler_target = target;
+  for (std::size_t k = 0; k < kRxMessageCount; ++k) {
+    diag_.rx[k] = rx_[k].counters();
+    diag_.rx_ok[k] = rx_[k].ok();
+  }
+}
+
+template <typename Scalar>
+template <typename Message>
+bool Tcu<Scalar>::emit(typename Message::template Physical<Scalar> physical, TxMessage which,
+                       std::span<hal::CanFrame> to_send, std::size_t& written) {
+  const auto index = static_cast<std::size_t>(which);
+  if (Message::kFrameId != kTxIds[index]) {
+    ++diag_.tx_refused;  // only the whitelist leaves the TCU
+    return false;
+  }
+  if (written >= to_send.size()) {
+    ++diag_.tx_overflows;
+    return false;
+  }
+  hal::CanFrame& frame = to_send[written];
+  frame = hal::CanFrame{};
+  frame.id = Message::kFrameId;
+  frame.length = static_cast<std::uint8_t>(Message::kLengthBytes);
+  frame.timestamp_ns = last_now_ns_;
+  // Saturation of an out-of-range value is the documented policy (codec_support.hpp).
+  static_cast<void>(Message::pack(physical, frame.payload()));
+  if constexpr (requires { Message::kE2eDataId; }) {
+    static_cast<void>(Message::e2e_protect(frame.payload(), tx_counter_[index]));
+    tx_counter_[index] = static_cast<std::uint8_t>((tx_counter_[index] + 1U) & 0x0FU);
+  }
+  ++written;
+  return true;
+}
+
+template <typename Scalar>
+std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> to_send) {
+  std::array<bool, kTxMessageCount> due{};
+  for (std::size_t k = 0; k < kTxMessageCount; ++k) {
+    if (now_ns < next_tx_ns_[k]) continue;
+    due[k] = true;
+    const std::int64_t cycle_ns = static_cast<std::int64_t>(kTxCycleMs[k]) * kNsPerMs;
+    next_tx_ns_[k] += cycle_ns;
+    if (next_tx_ns_[k] <= now_ns) next_tx_ns_[k] = now_ns + cycle_ns;  // fell behind: no burst
+  }
+  const SequencerOutputs<Scalar>& q = sequencer_.outputs();
+  const ObserverEstimates<Scalar>& e = observer_.estimates();
+  const OperatingMode mode = diag_.mode;
+  const bool active = mode != OperatingMode::init && mode != OperatingMode::safe_state;
+  const Scalar capacity = active ? finite_or_zero(limp_capacity_nm_) : Scalar{};
+  clutch_position_pct_ = interpolate(calibration_.clutch_curve_capacity_nm,
+                                     calibration_.clutch_curve_position_pct, capacity);
+  diag_.clutch_position_target_pct = clutch_position_pct_;
+  std::size_t written = 0;
+
+  if (due[static_cast<std::size_t>(TxMessage::clutch_command)]) {
+    can::TCU_ClutchCommand::Physical<Scalar> m{};
+    using ModeValue = can::TCU_ClutchCommand::ClutchControlModeValue;
+    if (mode == OperatingMode::init) {
+      m.ClutchControlMode = ModeValue::Hold;  // the car's state is not known yet
+    } else if (!active || !(Scalar{} < capacity)) {
+      m.ClutchControlMode = ModeValue::Open;
+    } else {
+      m.ClutchControlMode = ModeValue::Position;
+    }
+    m.ClutchCapacityTarget_Nm = capacity;
+    m.ClutchPositionTarget_pct = clutch_position_pct_;
+    static_cast<void>(emit<can::TCU_ClutchCommand>(m, TxMessage::clutch_command, to_send, written));
+  }
+  if (due[static_cast<std::size_t>(TxMessage::gear_command)]) {
+    can::TCU_GearCommand::Physical<Scalar> m{};
+    using Request = can::TCU_GearCommand::GearActuatorRequestValue;
+    GearRequest request = active ? q.gear_request : GearRequest::hold;
+    // Safety: the gear moves only against an open clutch, commanded and reported.
+    const bool clutch_open = !(calibration_.clutch_open_threshold_nm < capacity) &&
+                             signals_.clutch_capacity_nm < calibration_.clutch_open_threshold_nm;
+    if (!clutch_open) request = GearRequest::hold;
+    m.GearActuatorRequest = request == GearRequest::engage      ? Request::Engage
+                            : request == GearRequest::disengage ? Request::Disengage
+                                                                : Request::Hold;
+    const int gear = request == GearRequest::hold ? signals_.engaged_gear : q.gear_target;
+    m.GearTarget = static_cast<can::TCU_GearCommand::GearTargetValue>(gear);
+    m.SynchroForceLimit_pct = 100U;
+    static_cast<void>(emit<can::TCU_GearCommand>(m, TxMessage::gear_command, to_send, written));
+  }
+  if (due[static_cast<std::size_t>(TxMessage::engine_request)]) {
+    can::TCU_EngineRequest::Physical<Scalar> m{};
+    using ModeValue = can::TCU_EngineRequest::TorqueInterventionModeValue;
+    const bool request = active && q.engine.mode != InterventionMode::none && q.shift_in_progress;
+    m.TorqueInterventionMode = !request                                 ? ModeValue::None
+                               : q.engine.mode == InterventionMode::set ? ModeValue::Set
+                                                                        : ModeValue::Limit;
+    m.TorqueInterventionRequest_Nm =
+        request ? clamp_of(finite_or_zero(q.engine.torque_nm), calibration_.engine_request_min_nm,
+                           calibration_.engine_request_max_nm)
+                : Scalar{};
+    m.TorqueInterventionFastPath = request && q.engine.fast_path;
+    m.TcuReady = active;
+    m.ShiftInProgress = q.shift_in_progress;
+    static_cast<void>(emit<can::TCU_EngineRequest>(m, TxMessage::engine_request, to_send, written));
+  }
+  if (due[static_cast<std::size_t>(TxMessage::status)]) {
+    can::TCU_Status::Physical<Scalar> m{};
+    m.TcuOperatingMode = static_cast<can::TCU_Status::TcuOperatingModeValue>(mode);
+    m.GearCurrent = static_cast<can::TCU_Status::GearCurrentValue>(signals_.engaged_gear);
+    m.GearTarget = static_cast<can::TCU_Status::GearTargetValue>(
+        q.shift_in_progress ? q.to_gear : signals_.engaged_gear);
+    m.ShiftPhase = static_cast<can::TCU_Status::ShiftPhaseValue>(q.phase);
+    m.ShiftStrategy = static_cast<can::TCU_Status::ShiftStrategyValue>(calibration_.strategy);
+    m.ShiftDirection = static_cast<can::TCU_Status::ShiftDirectionValue>(q.direction);
+    m.VehicleSpeed_kph = max_of(signals_.w_l_rad_s * calibration_.wheel_radius_m /
+                                    calibration_.final_drive_ratio * from_double<Scalar>(3.6),
+                                Scalar{});
+    m.ClutchSlip_rpm = rad_s_to_rpm(finite_or_zero(signals_.w_e_rad_s - signals_.w_p_rad_s));
+    static_cast<void>(emit<can::TCU_Status>(m, TxMessage::status, to_send, written));
+  }
+  if (due[static_cast<std::size_t>(TxMessage::estimates1)]) {
+    can::TCU_Estimates1::Physical<Scalar> m{};
+    m.FlywheelSpeedEstimate_rpm = rad_s_to_rpm(finite_or_zero(e.w_f_rad_s));
+    m.FlywheelEnergy_kJ = finite_or_zero(e.E_f_j) / from_double<Scalar>(1000.0);
+    m.RoadLoadTorque_Nm = finite_or_zero(e.T_l_nm);
+    m.RoadGrade_pct = finite_or_zero(e.grade_pct);
+    static_cast<void>(emit<can::TCU_Estimates1>(m, TxMessage::estimates1, to_send, written));
+  }
+  if (due[static_cast<std::size_t>(TxMessage::estimates2)]) {
+    can::TCU_Estimates2::Physical<Scalar> m{};
+    m.ClutchTorqueEstimate_Nm = finite_or_zero(e.T_cl_nm);
+    m.EngineTorqueBias_Nm = finite_or_zero(e.dT_e_nm);
+    using State = can::TCU_Estimates2::ObserverStateValue;
+    m.ObserverState = !started_ ? State::NotReady : (e.valid ? State::Valid : State::Converging);
+    using Model = can::TCU_Estimates2::ObserverClutchModelValue;
+    m.ObserverClutchModel = e.topology == ObserverTopology::locked     ? Model::Locked
+                            : e.topology == ObserverTopology::slipping ? Model::Slipping
+                                                                       : Model::Open;
+    m.SpeedRatioEstimate = finite_or_zero(e.ratio_i);
+    static_cast<void>(emit<can::TCU_Estimates2>(m, TxMessage::estimates2, to_send, written));
+  }
+  if (due[static_cast<std::size_t>(TxMessage::faults)]) {
+    can::TCU_Faults::Physical<Scalar> m{};
+    const FaultReport& f = diag_.faults;
+    m.ActiveFaultCode = static_cast<can::TCU_Faults::ActiveFaultCodeValue>(f.active_code);
+    m.ActiveFaultCount = f.count;
+    m.FaultEcuComms = f.ecu_comms;
+    m.FaultClutchComms = f.clutch_comms;
+    m.FaultGearComms = f.gear_comms;
+    m.FaultSpeedSensors = f.speed_sensors;
+    m.FaultDriverComms = f.driver_comms;
+    m.FaultClutchActuator = f.clutch_actuator;
+    m.FaultGearActuator = f.gear_actuator;
+    m.FaultShiftTimeout = f.shift_timeout;
+    m.FaultCalibration = f.calibration;
+    m.FaultObserver = f.observer;
+    static_cast<void>(emit<can::TCU_Faults>(m, TxMessage::faults, to_send, written));
+  }
+  return written;
+}
+
+template class Tcu<double>;
+template class Tcu<float>;
+template class Tcu<Q40_24>;
+
+}  // namespace flyshift::firmware
