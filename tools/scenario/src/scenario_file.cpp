@@ -169,6 +169,49 @@ std::optional<InputError> read_input_row(TableReader& r, InputSample& s) {
   return r.unknown_keys();
 }
 
+std::optional<InputError> read_driver_input_row(TableReader& r, DriverInputSample& s) {
+  FLYSHIFT_TRY(r.number("t_s", s.t_s, true, 0.0, 1e6));
+  FLYSHIFT_TRY(r.number("tvo", s.tvo, true, 0.0, 1.0));
+  FLYSHIFT_TRY(r.string("selector", s.selector, false));
+  if (s.selector != "P" && s.selector != "R" && s.selector != "N" && s.selector != "D" &&
+      s.selector != "M") {
+    return r.error_at(r.node("selector"), "selector",
+                      "'" + s.selector + "' is not one of P R N D M");
+  }
+  FLYSHIFT_TRY(r.boolean("kickdown", s.kickdown));
+  FLYSHIFT_TRY(r.number("brake_bar", s.brake_bar, false, 0.0, 200.0));
+  FLYSHIFT_TRY(r.boolean("paddle_up", s.paddle_up));
+  FLYSHIFT_TRY(r.boolean("paddle_down", s.paddle_down));
+  return r.unknown_keys();
+}
+
+std::optional<InputError> read_tcu(TableReader& r, TcuSettings& t, const std::string& file) {
+  FLYSHIFT_TRY(r.string("strategy", t.strategy, false));
+  if (t.strategy != "max_power" && t.strategy != "min_slip" && t.strategy != "comfort") {
+    return r.error_at(r.node("strategy"), "strategy",
+                      "'" + t.strategy + "' is not one of max_power, min_slip, comfort");
+  }
+  FLYSHIFT_TRY(r.string("schedule", t.schedule, false));
+  if (t.schedule != "rpm_rule" && t.schedule != "speed_maps") {
+    return r.error_at(r.node("schedule"), "schedule",
+                      "'" + t.schedule + "' is not rpm_rule or speed_maps");
+  }
+  FLYSHIFT_TRY(r.integer("max_gear", t.max_gear, false, 1, model::kGearCount));
+  FLYSHIFT_TRY(r.boolean("compare_baseline", t.compare_baseline));
+  if (const toml::node* node = r.node("calibration"); node != nullptr) {
+    if (!node->is_table()) return r.error_at(node, "calibration", "expected a table");
+    for (const auto& [key, value] : *node->as_table()) {
+      const std::optional<double> number = value.value<double>();
+      if (!number || !std::isfinite(*number)) {
+        return InputError{file, value.source().begin.line, value.source().begin.column,
+                          "tcu.calibration." + std::string(key.str()), "expected a finite number"};
+      }
+      t.calibration.push_back({std::string(key.str()), *number, value.source().begin.line});
+    }
+  }
+  return r.unknown_keys();
+}
+
 Result<Scenario> read_scenario(const toml::table& root, const std::string& file) {
   Scenario scenario;
   scenario.source_file = file;
@@ -222,6 +265,28 @@ Result<Scenario> read_scenario(const toml::table& root, const std::string& file)
       return *problem;
     }
   }
+  if (const toml::node* tcu_node = top.node("tcu"); tcu_node != nullptr) {
+    if (!tcu_node->is_table()) return top.error_at(tcu_node, "tcu", "expected a table");
+    TableReader t(*tcu_node->as_table(), "tcu.", file);
+    TcuSettings settings;
+    FLYSHIFT_TRY(read_tcu(t, settings, file));
+    scenario.tcu = settings;
+  }
+  if (const toml::node* rows_node = top.node("driver_inputs"); rows_node != nullptr) {
+    const toml::array* rows = rows_node->as_array();
+    if (rows == nullptr || !rows->is_array_of_tables()) {
+      return top.error_at(rows_node, "driver_inputs", "expected [[driver_inputs]] rows");
+    }
+    for (const toml::node& row : *rows) {
+      TableReader r(*row.as_table(), "driver_inputs.", file);
+      DriverInputSample sample;
+      FLYSHIFT_TRY(read_driver_input_row(r, sample));
+      if (!scenario.driver_inputs.empty() && !(sample.t_s > scenario.driver_inputs.back().t_s)) {
+        return r.error_at(r.node("t_s"), "t_s", "rows must be in increasing time");
+      }
+      scenario.driver_inputs.push_back(sample);
+    }
+  }
   if (const toml::node* parameters_node = top.node("parameters"); parameters_node != nullptr) {
     if (!parameters_node->is_table()) {
       return top.error_at(parameters_node, "parameters", "expected a table");
@@ -242,6 +307,10 @@ Result<Scenario> read_scenario(const toml::table& root, const std::string& file)
   FLYSHIFT_TRY(top.unknown_keys());
   if (scenario.driver && !scenario.inputs.empty()) {
     return InputError{file, 1, 0, "driver", "give either a [driver] or [[inputs]] rows, not both"};
+  }
+  if (!scenario.driver_inputs.empty() && (scenario.driver || !scenario.inputs.empty())) {
+    return InputError{file, 1, 0, "driver_inputs",
+                      "[[driver_inputs]] (closed loop) goes with neither [driver] nor [[inputs]]"};
   }
   return scenario;
 }

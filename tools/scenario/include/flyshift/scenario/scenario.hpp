@@ -59,6 +59,28 @@ struct ParameterOverride {
   std::size_t line = 0;
 };
 
+// Closed loop: what the driver does (the TCU chooses the gears). Between rows the pedal
+// is interpolated linearly, everything else holds the earlier row's value.
+struct DriverInputSample {
+  double t_s = 0.0;
+  double tvo = 0.0;
+  std::string selector = "D";  // P R N D M
+  bool kickdown = false;
+  double brake_bar = 0.0;
+  bool paddle_up = false;
+  bool paddle_down = false;
+};
+
+// Closed loop: the TCU's settings for the run. Calibration overrides are checked against
+// the firmware's parameter table by the closed-loop runner (it reports their line).
+struct TcuSettings {
+  std::string strategy = "max_power";  // max_power | min_slip | comfort (the FAT run)
+  std::string schedule = "rpm_rule";   // rpm_rule | speed_maps
+  int max_gear = model::kGearCount;
+  bool compare_baseline = true;  // also run the AMT baseline (mt car, amt_baseline strategy)
+  std::vector<ParameterOverride> calibration;
+};
+
 struct Scenario {
   std::string source_file;
   std::string name;
@@ -76,6 +98,9 @@ struct Scenario {
   std::optional<model::ScriptedDriverParameters> driver;
   std::vector<InputSample> inputs;
   std::vector<ParameterOverride> parameters;
+  // Closed loop only.
+  std::optional<TcuSettings> tcu;
+  std::vector<DriverInputSample> driver_inputs;
 };
 
 // Reads and checks a scenario file: unknown or missing keys, wrong types and values out of
