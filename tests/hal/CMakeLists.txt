@@ -17,4 +17,7 @@ endif()
 target_compile_definitions(flyshift-test-hal PRIVATE
   FLYSHIFT_ICSIM_LOG="${PROJECT_SOURCE_DIR}/../shared/can-logs/icsim/sample-can.log"
   FLYSHIFT_PYTHON_CAN_LOG="${CMAKE_CURRENT_SOURCE_DIR}/python_can_log.py")
-gtest_discover_tests(flyshift-test-hal PROPERTIES LABELS "unit;hal")
+# Labels for every test of this directory: gtest_discover_tests(PROPERTIES LABELS "unit;hal")
+# would split the list into LABELS unit + a property named "hal", losing the hal label.
+set_property(DIRECTORY PROPERTY LABELS unit hal)
+gtest_discover_tests(flyshift-test-hal TEST_PREFIX "hal.")
