@@ -5,8 +5,7 @@
 #                               under flyshift::firmware_flags.
 add_library(flyshift_firmware_numeric INTERFACE)
 target_include_directories(flyshift_firmware_numeric INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(flyshift_firmware_numeric INTERFACE
-  flyshift::firmware_flags Eigen3::Eigen flyshift::can)
+target_link_libraries(flyshift_firmware_numeric INTERFACE Eigen3::Eigen flyshift::can)
 add_library(flyshift::firmware_numeric ALIAS flyshift_firmware_numeric)
 
 # The controller: a target-independent library (no heap, no exceptions, no RTTI, no OS
@@ -19,6 +18,7 @@ add_library(flyshift_firmware STATIC
   src/tcu.cpp)
 target_include_directories(flyshift_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flyshift_firmware
-  PUBLIC flyshift::firmware_numeric flyshift::hal flyshift::can flyshift::firmware_flags
-  PRIVATE flyshift::warnings)
+  PUBLIC flyshift::firmware_numeric flyshift::hal flyshift::can
+  # The library itself is built as firmware; its users (host tools, tests) keep their flags.
+  PRIVATE flyshift::firmware_flags flyshift::warnings)
 add_library(flyshift::firmware ALIAS flyshift_firmware)

@@ -70,6 +70,11 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
   e.E_f_j = from_double<Scalar>(0.5) * c_.J_f_kg_m2 * e.w_f_rad_s * e.w_f_rad_s;
   e.ratio_i = in.w_l_rad_s > from_double<Scalar>(1.0) ? in.w_e_rad_s / in.w_l_rad_s : Scalar{};
   time_since_start_s_ += c_.step_s;
+  if (topology == ObserverTopology::slipping) {
+    // Between updates the clutch torque follows the reported capacity (the model part).
+    const Scalar slip = in.w_e_rad_s - in.w_p_rad_s;
+    e.T_cl_nm = (slip < Scalar{} ? -in.clutch_capacity_nm : in.clutch_capacity_nm) + e.dT_cl_nm;
+  }
   if (!in.speeds_fresh) return e;
   if (!have_last_ || !(in.dt_since_sample_s > Scalar{})) {
     last_w_e_ = in.w_e_rad_s;
@@ -123,6 +128,7 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
         e.T_grade_nm += grade_gain * (-load_row);
       }
       e.T_cl_nm = Scalar{};
+      e.dT_cl_nm = Scalar{};
       break;
     }
     case ObserverTopology::slipping: {
@@ -133,7 +139,10 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
       // Rows see -T_cl and tau T_cl: least squares over both.
       const Scalar measured =
           (tau * load_row - engine_row) / (from_double<Scalar>(1.0) + tau * tau);
-      e.T_cl_nm += clutch_gain * (measured - e.T_cl_nm);
+      const Scalar slip = in.w_e_rad_s - in.w_p_rad_s;
+      const Scalar predicted = slip < Scalar{} ? -in.clutch_capacity_nm : in.clutch_capacity_nm;
+      e.dT_cl_nm += clutch_gain * (measured - predicted - e.dT_cl_nm);
+      e.T_cl_nm = predicted + e.dT_cl_nm;
       break;
     }
     case ObserverTopology::neutral:

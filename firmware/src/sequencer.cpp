@@ -136,7 +136,12 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
       want_engine(out_.engine.mode, request_nm_);
       if (in.engaged_gear == out_.to_gear) {
         out_.gear_request = GearRequest::hold;
-        if (uses_speed_control() && handshake_.available()) {
+        // The baseline's upshift lets the clutch pull the engine down, as conventional
+        // AMTs do; its downshift blips the engine up first.
+        const bool speed_control =
+            uses_speed_control() &&
+            !(c_.strategy == ShiftStrategy::amt_baseline && out_.direction == ShiftDirection::up);
+        if (speed_control && handshake_.available()) {
           enter(ShiftPhase::ratio_change);
         } else {
           begin_engagement(in, observer);

@@ -210,13 +210,26 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
 template <typename Scalar>
 void Tcu<Scalar>::condition(std::int64_t now_ns) {
   VehicleSignals<Scalar>& s = signals_;
+  if (rx(RxMessage::engine_data).fresh()) w_e_sampled_.sample(s.w_e_rad_s, now_ns);
+  if (rx(RxMessage::output_speed).fresh()) w_l_sampled_.sample(s.w_l_rad_s, now_ns);
+  if (rx(RxMessage::clutch_status).fresh()) capacity_sampled_.sample(s.clutch_capacity_nm, now_ns);
+  capacity_now_ = capacity_sampled_.have && now_ns - capacity_sampled_.time_ns <= 10 * kNsPerMs
+                      ? max_of(capacity_sampled_.at(now_ns), Scalar{})
+                      : s.clutch_capacity_nm;
+  // Carried forward at most two cycles; beyond that the supervision reports the loss.
+  w_e_now_ = w_e_sampled_.have && now_ns - w_e_sampled_.time_ns <= 10 * kNsPerMs
+                 ? w_e_sampled_.at(now_ns)
+                 : s.w_e_rad_s;
+  w_l_now_ = w_l_sampled_.have && now_ns - w_l_sampled_.time_ns <= 20 * kNsPerMs
+                 ? w_l_sampled_.at(now_ns)
+                 : s.w_l_rad_s;
   // Observer: the speeds as measured; a new output-speed sample drives its update.
   ObserverInputs<Scalar> in{};
-  in.w_e_rad_s = s.w_e_rad_s;
+  in.w_e_rad_s = w_e_now_;
   in.w_p_rad_s = s.w_p_rad_s;
-  in.w_l_rad_s = s.w_l_rad_s;
+  in.w_l_rad_s = w_l_now_;
   in.T_e_reported_nm = s.T_e_nm;
-  in.clutch_capacity_nm = s.clutch_capacity_nm;
+  in.clutch_capacity_nm = capacity_now_;
   in.gear = s.engaged_gear;
   in.speeds_fresh = rx(RxMessage::output_speed).fresh() && s.output_speed_valid &&
                     rx(RxMessage::engine_data).ok() && s.engine_speed_valid;
@@ -227,12 +240,14 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
     have_output_sample_ = true;
   }
   ObserverTopology topology = ObserverTopology::slipping;
-  const Scalar lockup_slip = rpm_to_rad_s(calibration_.lockup_slip_rpm);
+  // Slip seen from 10 rpm: forty steps of the speed signals' resolution (0.25 rpm), and small
+  // against the slip at which lock-up is allowed.
+  const Scalar slip_seen = rpm_to_rad_s(from_double<Scalar>(10.0));
   if (s.engaged_gear == 0) {
     topology = ObserverTopology::neutral;
   } else if (s.clutch_capacity_nm < calibration_.clutch_open_threshold_nm) {
     topology = ObserverTopology::open;
-  } else if (abs_of(s.w_e_rad_s - s.w_p_rad_s) < lockup_slip) {
+  } else if (abs_of(w_e_now_ - s.w_p_rad_s) < slip_seen) {
     topology = ObserverTopology::locked;
   }
   observer_.update(in, topology);
@@ -315,8 +330,8 @@ void Tcu<Scalar>::control() {
     seq.target_gear = target;
     seq.engaged_gear = s.engaged_gear;
     seq.neutral = s.gear_neutral;
-    seq.w_e_rad_s = s.w_e_rad_s;
-    seq.w_l_rad_s = s.w_l_rad_s;
+    seq.w_e_rad_s = w_e_now_;
+    seq.w_l_rad_s = w_l_now_;
     seq.clutch_capacity_nm = s.clutch_capacity_nm;
     seq.T_driver_nm = s.T_driver_nm;
     seq.T_e_nm = s.T_e_nm;

@@ -1,6 +1,7 @@
 // flyshift-sim: the offline simulator.
 //
 //   flyshift-sim open-loop SCENARIO.toml [--out FILE.csv] [--inputs FILE.csv] [overrides]
+//   flyshift-sim closed-loop SCENARIO.toml [--out FILE.csv] [--strategy S] [--no-baseline]
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "flyshift/scenario/scenario.hpp"
+#include "flyshift/sim/closed_loop.hpp"
 #include "flyshift/sim/open_loop.hpp"
 #include "flyshift/sim/trajectory_csv.hpp"
 
@@ -80,6 +82,139 @@ int run_open_loop_command(const OpenLoopOptions& options) {
   return 0;
 }
 
+struct ClosedLoopOptions {
+  std::string scenario_path;
+  std::string out_path;
+  std::optional<std::string> strategy;
+  std::optional<double> slope;
+  std::optional<double> t_end_s;
+  bool no_baseline = false;
+  bool quiet = false;
+};
+
+// The baseline run's trajectory goes beside the FAT one: up.csv -> up-baseline.csv.
+std::string baseline_path(const std::string& path) {
+  const std::size_t dot = path.rfind('.');
+  const std::size_t slash = path.rfind('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+    return path + "-baseline";
+  return path.substr(0, dot) + "-baseline" + path.substr(dot);
+}
+
+std::string tcu_columns() {
+  return "tcu_mode,shift_phase,target_gear,clutch_target_nm,engine_request_nm,observer_w_f_rad_s,"
+         "observer_grade_pct,observer_T_cl_nm,observer_T_l_nm";
+}
+
+std::string tcu_row(const flyshift::firmware::TcuDiagnostics<double>& d) {
+  std::array<char, 256> buffer{};
+  std::snprintf(buffer.data(), buffer.size(), "%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g",
+                static_cast<int>(d.mode), static_cast<int>(d.sequencer.phase),
+                d.sequencer.shift_in_progress ? d.sequencer.to_gear : d.signals.engaged_gear,
+                d.sequencer.clutch_capacity_nm,
+                d.sequencer.engine.mode == flyshift::firmware::InterventionMode::none
+                    ? -1.0
+                    : d.sequencer.engine.torque_nm,
+                d.estimates.w_f_rad_s, d.estimates.grade_pct, d.estimates.T_cl_nm,
+                d.estimates.T_l_nm);
+  return buffer.data();
+}
+
+int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool baseline,
+                            const std::string& out_path, bool quiet, bool& all_safe) {
+  flyshift::scenario::Scenario variant = scenario;
+  if (baseline) variant.config = "mt";
+  auto configuration = flyshift::scenario::build_configuration(variant);
+  if (!configuration.ok()) return fail(configuration.error().message());
+  auto calibration = flyshift::sim::build_calibration(variant, configuration.value(), baseline);
+  if (!calibration.ok()) return fail(calibration.error().message());
+  flyshift::sim::TrajectoryCsv csv;
+  std::string error;
+  if (!out_path.empty() && !csv.open(out_path, error, tcu_columns())) return fail(error);
+  long long step = 0;
+  const auto every =
+      std::max(1LL, std::llround(variant.output_interval_s / calibration.value().step_s));
+  const auto result = flyshift::sim::run_closed_loop(
+      variant, configuration.value(), calibration.value(),
+      {.sink =
+           [&](const flyshift::sim::StepView& view) {
+             if (step++ % every == 0)
+               csv.write(view.output, view.inputs, tcu_row(view.diagnostics));
+           },
+       .around_tcu_step = {},
+       .before_step = {}});
+  if (!out_path.empty() && !csv.commit(error)) return fail(error);
+  all_safe = all_safe && result.safety.violations == 0;
+  if (!quiet) {
+    const char* strategy =
+        baseline ? "amt_baseline" : (variant.tcu ? variant.tcu->strategy.c_str() : "max_power");
+    const std::string title =
+        variant.name + " closed loop (" + variant.config + ", " + strategy + ")";
+    std::cout << flyshift::sim::format_summary(title, result.summary);
+    std::printf("  TCU                 : %llu steps, %llu frames in, %llu out, final mode %s\n",
+                static_cast<unsigned long long>(result.tcu_steps),
+                static_cast<unsigned long long>(result.frames_to_tcu),
+                static_cast<unsigned long long>(result.frames_from_tcu),
+                flyshift::firmware::operating_mode_name(result.final_diagnostics.mode));
+    if (!baseline) {
+      std::printf(
+          "  observer            : flywheel speed max error %.2f %%, grade max error %.2f "
+          "%%-points "
+          "(locked, 2 s after start), slipping clutch torque error max %.1f %% "
+          "(95th percentile %.1f %%) of its capacity, max %.1f %% of the rated capacity "
+          "(%llu samples)\n",
+          result.observer.max_flywheel_speed_error_pct, result.observer.max_grade_error_pct_points,
+          result.observer.max_slipping_clutch_error_pct,
+          result.observer.p95_slipping_clutch_error_pct,
+          result.observer.max_slipping_clutch_error_rated_pct,
+          static_cast<unsigned long long>(result.observer.slipping_samples));
+    }
+    std::cout << "  " << result.safety.format();
+    if (!out_path.empty()) std::cout << "  trajectory          : " << out_path << '\n';
+  }
+  return 0;
+}
+
+int run_closed_loop_command(const ClosedLoopOptions& options) {
+  auto loaded = flyshift::scenario::load_scenario(options.scenario_path);
+  if (!loaded.ok()) return fail(loaded.error().message());
+  flyshift::scenario::Scenario scenario = loaded.value();
+  if (!scenario.inputs.empty()) {
+    return fail(
+        options.scenario_path +
+        ": [[inputs]] drive the plant open loop; closed loop takes [driver] or [[driver_inputs]]");
+  }
+  if (!scenario.driver && scenario.driver_inputs.empty()) {
+    return fail(options.scenario_path +
+                ": nothing drives the car: give [driver] or [[driver_inputs]]");
+  }
+  if (!scenario.tcu) scenario.tcu = flyshift::scenario::TcuSettings{};
+  if (options.strategy) scenario.tcu->strategy = *options.strategy;
+  if (options.no_baseline) scenario.tcu->compare_baseline = false;
+  if (options.slope) scenario.slope = *options.slope;
+  if (options.t_end_s) scenario.t_end_s = *options.t_end_s;
+  if (scenario.config == "mt") {
+    return fail(options.scenario_path +
+                ": closed loop runs the FAT car (config = \"fat\") and, "
+                "with compare_baseline, the AMT baseline beside it");
+  }
+  bool all_safe = true;
+  if (int status =
+          run_closed_loop_variant(scenario, false, options.out_path, options.quiet, all_safe);
+      status != 0) {
+    return status;
+  }
+  if (scenario.tcu->compare_baseline) {
+    const std::string path = options.out_path.empty() ? "" : baseline_path(options.out_path);
+    if (int status = run_closed_loop_variant(scenario, true, path, options.quiet, all_safe);
+        status != 0) {
+      return status;
+    }
+  }
+  if (!all_safe) return fail("safety invariants violated (see above)");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -109,10 +244,28 @@ int main(int argc, char** argv) {
   open_loop->add_flag("--ideal-actuators", options.ideal_actuators,
                       "engine torque, clutch capacity and gear follow their commands instantly");
   open_loop->add_flag("--quiet", options.quiet, "print no summary");
+  ClosedLoopOptions closed;
+  CLI::App* closed_loop = app.add_subcommand(
+      "closed-loop", "SIL: the TCU firmware drives the plant over an in-process CAN bus");
+  closed_loop->add_option("scenario", closed.scenario_path, "scenario file (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  closed_loop->add_option(
+      "--out", closed.out_path,
+      "trajectory CSV of the FAT run (the baseline's beside it, *-baseline.csv)");
+  closed_loop->add_option("--strategy", closed.strategy, "the FAT run's shift strategy")
+      ->check(CLI::IsMember({"max_power", "min_slip", "comfort"}));
+  closed_loop->add_option("--slope", closed.slope, "road slope, rise/run (0.2 = 20 %)")
+      ->check(CLI::Range(-1.0, 1.0));
+  closed_loop->add_option("--t-end", closed.t_end_s, "simulated time, s")
+      ->check(CLI::Range(1e-3, 3600.0));
+  closed_loop->add_flag("--no-baseline", closed.no_baseline, "run the FAT car only");
+  closed_loop->add_flag("--quiet", closed.quiet, "print no report");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  if (closed_loop->parsed()) return run_closed_loop_command(closed);
   return run_open_loop_command(options);
 }

@@ -48,7 +48,8 @@ TrajectoryCsv::~TrajectoryCsv() {
   discard();
 }
 
-bool TrajectoryCsv::open(const std::string& path, std::string& error) {
+bool TrajectoryCsv::open(const std::string& path, std::string& error,
+                         const std::string& extra_columns) {
   path_ = path;
   temporary_path_ = path + ".tmp." + std::to_string(::getpid());
   file_ = std::fopen(temporary_path_.c_str(), "wb");
@@ -56,22 +57,31 @@ bool TrajectoryCsv::open(const std::string& path, std::string& error) {
     error = path + ": cannot create output: " + std::strerror(errno);
     return false;
   }
-  std::fputs(header(), file_);
+  if (extra_columns.empty()) {
+    std::fputs(header(), file_);
+  } else {
+    std::string line = header();
+    line.pop_back();  // the newline
+    line += "," + extra_columns + "\n";
+    std::fputs(line.c_str(), file_);
+  }
   return true;
 }
 
-void TrajectoryCsv::write(const model::PlantOutput& output, const model::PlantInputs& inputs) {
+void TrajectoryCsv::write(const model::PlantOutput& output, const model::PlantInputs& inputs,
+                          const std::string& extra) {
   if (file_ == nullptr) return;
   const model::PlantTruth& t = output.truth;
   std::fprintf(
       file_,
       "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%d,%s,"
-      "%.6g\n",
+      "%.6g%s%s\n",
       t.t_s, t.speeds.w_e_rad_s, t.speeds.w_p_rad_s, t.speeds.w_l_rad_s, t.w_f_rad_s,
       model::m_s_to_kmh(t.v_m_s), t.a_m_s2, t.mechanical_gear, clutch_state_name(t.clutch_state),
       t.T_e_nm, t.T_cl_nm, t.T_l_nm, t.E_f_j, model::rad_s_to_rpm(t.speeds.w_e_rad_s), inputs.tvo,
       t.clutch_capacity_nm, inputs.clutch_capacity_command_nm, inputs.gear_command,
-      gear_phase_name(t.gear_phase), t.energy.clutch_loss_j);
+      gear_phase_name(t.gear_phase), t.energy.clutch_loss_j, extra.empty() ? "" : ",",
+      extra.c_str());
 }
 
 bool TrajectoryCsv::commit(std::string& error) {

@@ -18,8 +18,12 @@
 // Observability decides which estimate each topology updates: locked, only the lumped
 // tau dT_e - T_grade is seen, so T_grade is updated with dT_e held; clutch open (known
 // T_cl = 0), the engine row gives dT_e and the secondary row T_grade; slipping, both rows
-// see T_cl (least squares over the two), with dT_e and T_grade held. Switching topology
-// keeps the physical estimates, so it is bumpless.
+// see T_cl (least squares over the two), with dT_e and T_grade held. While slipping the
+// clutch transmits its capacity in the direction of the slip, so the model predicts
+// T_cl = sign(slip) C from the actuator's report and the observer estimates only the
+// correction dT_cl (friction coefficient error, capacity measurement error): the estimate
+// follows a moving capacity at once instead of lagging it by the observer's time constant.
+// Switching topology keeps the physical estimates, so it is bumpless.
 #pragma once
 
 #include <cstdint>
@@ -52,6 +56,7 @@ struct ObserverEstimates {
   Scalar grade_pct{};   // road slope, 100 rise/run
   Scalar T_cl_nm{};     // clutch torque (slipping: estimated; locked: carried; open: 0)
   Scalar dT_e_nm{};     // bias of the reported engine torque
+  Scalar dT_cl_nm{};    // slipping: transmitted torque minus the reported capacity (signed)
   Scalar ratio_i{};     // w_e / w_l
   Scalar w_l_dot_rad_s2{};
   Scalar w_e_dot_rad_s2{};

@@ -31,6 +31,23 @@ enum class OperatingMode : std::uint8_t {
   safe_state = 4
 };
 
+// The DBC's value-table names (TCU_Status.TcuOperatingMode).
+[[nodiscard]] constexpr const char* operating_mode_name(OperatingMode mode) {
+  switch (mode) {
+    case OperatingMode::init:
+      return "Init";
+    case OperatingMode::normal:
+      return "Normal";
+    case OperatingMode::degraded:
+      return "Degraded";
+    case OperatingMode::limp_home:
+      return "LimpHome";
+    case OperatingMode::safe_state:
+      return "SafeState";
+  }
+  return "?";
+}
+
 // The DBC's TCU_Faults bits and ActiveFaultCode values.
 struct FaultReport {
   bool ecu_comms = false;

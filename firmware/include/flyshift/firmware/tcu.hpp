@@ -120,6 +120,32 @@ class Tcu {
   bool paddle_down_before_ = false;
   Selector selector_{Selector::unknown};
   int implausible_steps_ = 0;
+  // Engine (5 ms) and output (10 ms) speeds come at different times: each is carried to the
+  // step's time with the rate of its last two samples, so the kinematics (eq. 6) and the
+  // slip see one instant.
+  struct SampledSpeed {
+    Scalar value{};
+    Scalar rate{};
+    std::int64_t time_ns = 0;
+    bool have = false;
+    void sample(Scalar w, std::int64_t now_ns) {
+      if (have && now_ns > time_ns) {
+        rate = (w - value) / from_double<Scalar>(static_cast<double>(now_ns - time_ns) * 1e-9);
+      }
+      value = w;
+      time_ns = now_ns;
+      have = true;
+    }
+    [[nodiscard]] Scalar at(std::int64_t now_ns) const {
+      return value + rate * from_double<Scalar>(static_cast<double>(now_ns - time_ns) * 1e-9);
+    }
+  };
+  SampledSpeed w_e_sampled_{};
+  SampledSpeed w_l_sampled_{};
+  SampledSpeed capacity_sampled_{};  // the reported clutch capacity (5 ms), carried likewise
+  Scalar w_e_now_{};
+  Scalar w_l_now_{};
+  Scalar capacity_now_{};
   Scalar limp_capacity_nm_{};
   Scalar clutch_position_pct_{};
 };

@@ -19,8 +19,12 @@ class TrajectoryCsv {
   ~TrajectoryCsv();  // discards an uncommitted file
 
   // Opens the temporary file and writes the header; false (with `error`) on failure.
-  [[nodiscard]] bool open(const std::string& path, std::string& error);
-  void write(const model::PlantOutput& output, const model::PlantInputs& inputs);
+  // `extra_columns` (closed loop: the TCU's view) are appended to the header, and each
+  // row's `extra` to its row; both without a leading comma.
+  [[nodiscard]] bool open(const std::string& path, std::string& error,
+                          const std::string& extra_columns = {});
+  void write(const model::PlantOutput& output, const model::PlantInputs& inputs,
+             const std::string& extra = {});
   // Flushes and renames into place; false (with `error`) on failure.
   [[nodiscard]] bool commit(std::string& error);
   void discard();

@@ -1,0 +1,159 @@
+// SIL: the firmware drives the plant over the in-process bus. Every run here is checked by
+// the safety invariants at every step (SafetyInvariants, tools/sim); the figures asserted are
+// properties the design promises (shifts complete, no torque gap on the FAT down shift,
+// the observer's accuracy), never tuned numbers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "flyshift/can/flyshift.hpp"
+#include "flyshift/scenario/scenario.hpp"
+#include "flyshift/sim/closed_loop.hpp"
+
+namespace flyshift::sim {
+namespace {
+
+const std::string kScenarios = FLYSHIFT_SCENARIO_DIR "/closed_loop/";
+
+struct Run {
+  scenario::Scenario scenario;
+  ClosedLoopResult result;
+};
+
+scenario::Scenario load(const std::string& name) {
+  auto loaded = scenario::load_scenario(kScenarios + name);
+  EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message());
+  return loaded.value();
+}
+
+ClosedLoopResult run(scenario::Scenario s, bool baseline, const ClosedLoopHooks& hooks = {}) {
+  if (baseline) s.config = "mt";
+  auto configuration = scenario::build_configuration(s);
+  EXPECT_TRUE(configuration.ok());
+  auto calibration = build_calibration(s, configuration.value(), baseline);
+  EXPECT_TRUE(calibration.ok()) << (calibration.ok() ? "" : calibration.error().message());
+  return run_closed_loop(s, configuration.value(), calibration.value(), hooks);
+}
+
+void expect_safe(const ClosedLoopResult& result) {
+  EXPECT_GT(result.safety.steps_checked, 1000U);
+  EXPECT_EQ(result.safety.violations, 0U) << result.safety.format();
+}
+
+TEST(ClosedLoop, UpshiftFatShiftsOneToFourSafely) {
+  const ClosedLoopResult r = run(load("upshift.toml"), false);
+  expect_safe(r);
+  ASSERT_EQ(r.summary.shifts.size(), 3U);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(r.summary.shifts[k].from_gear, static_cast<int>(k) + 1);
+    EXPECT_EQ(r.summary.shifts[k].to_gear, static_cast<int>(k) + 2);
+    EXPECT_LT(r.summary.shifts[k].end_s - r.summary.shifts[k].start_s, 3.0);
+  }
+  ASSERT_TRUE(r.summary.time_10_to_100_s().has_value());
+  EXPECT_EQ(r.final_diagnostics.mode, firmware::OperatingMode::normal);
+  // Observer accuracy in SIL (issue targets): flywheel speed within 1 %, grade within
+  // 0.5 %-points on the flat once settled.
+  EXPECT_LT(r.observer.max_flywheel_speed_error_pct, 1.0);
+  EXPECT_LT(r.observer.max_grade_error_pct_points, 0.5);
+  EXPECT_GT(r.observer.slipping_samples, 100U);
+  EXPECT_LT(r.observer.p95_slipping_clutch_error_pct, 10.0);
+  // The max_power strategy keeps the car accelerating through the 1-2 shift (paper §3.2).
+  EXPECT_GT(r.summary.shifts[0].min_acceleration_m_s2, 0.0);
+}
+
+TEST(ClosedLoop, UpshiftBaselineShiftsWithATorqueGap) {
+  const ClosedLoopResult r = run(load("upshift.toml"), true);
+  expect_safe(r);
+  ASSERT_EQ(r.summary.shifts.size(), 3U);
+  // The conventional AMT cuts the torque: the car decelerates in the 1-2 shift.
+  EXPECT_LT(r.summary.shifts[0].min_acceleration_m_s2, 0.0);
+  EXPECT_TRUE(r.summary.time_10_to_100_s().has_value());
+}
+
+TEST(ClosedLoop, DownshiftOnTheSlopeFatHasNoTorqueGapBaselineHasOne) {
+  const ClosedLoopResult fat = run(load("downshift.toml"), false);
+  const ClosedLoopResult amt = run(load("downshift.toml"), true);
+  expect_safe(fat);
+  expect_safe(amt);
+  ASSERT_EQ(fat.summary.shifts.size(), 1U);
+  ASSERT_EQ(amt.summary.shifts.size(), 1U);
+  EXPECT_EQ(fat.summary.shifts[0].to_gear, 4);
+  const ShiftRecord& f = fat.summary.shifts[0];
+  const ShiftRecord& a = amt.summary.shifts[0];
+  EXPECT_GT(f.min_acceleration_m_s2, f.acceleration_before_m_s2 - 0.2);
+  EXPECT_LT(a.min_acceleration_m_s2, a.acceleration_before_m_s2 - 0.5);
+  EXPECT_LT(fat.observer.max_grade_error_pct_points, 0.5);
+}
+
+// Lockstep SIL is deterministic: the same scenario gives the same TCU frames bit for bit.
+TEST(ClosedLoop, TwoRunsSendTheSameFrames) {
+  const auto digest = [](const scenario::Scenario& s) {
+    std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a over every frame sent
+    ClosedLoopHooks hooks;
+    hooks.sink = [&](const StepView& view) {
+      for (const hal::CanFrame& frame : view.sent) {
+        for (std::uint8_t byte : frame.payload())
+          hash = (hash ^ byte) * 1099511628211ULL;
+        hash = (hash ^ frame.id) * 1099511628211ULL;
+        hash = (hash ^ static_cast<std::uint64_t>(view.now_ns)) * 1099511628211ULL;
+      }
+    };
+    static_cast<void>(run(s, false, hooks));
+    return hash;
+  };
+  scenario::Scenario s = load("upshift.toml");
+  s.t_end_s = 8.0;
+  EXPECT_EQ(digest(s), digest(s));
+}
+
+// A lost ECU_EngineData: LimpHome in time (the invariants check the deadline), the shift in
+// progress aborted and the clutch opened; the TCU keeps sending its frames.
+TEST(ClosedLoop, LostEngineDataLeadsToLimpHome) {
+  scenario::Scenario s = load("upshift.toml");
+  s.t_end_s = 8.0;
+  ClosedLoopHooks hooks;
+  bool faulted = false;
+  hooks.before_step = [&](std::int64_t now_ns, plant::VehicleCanAdapter& vehicle) {
+    if (!faulted && now_ns >= 5'600'000'000) {  // inside the 1-2 shift (it starts at ~5.5 s)
+      plant::VehicleFaults faults = vehicle.faults();
+      faults.messages[can::ECU_EngineData::kFrameId].drop = true;
+      vehicle.set_faults(faults);
+      faulted = true;
+    }
+  };
+  std::int64_t limp_since_ns = -1;
+  hooks.sink = [&](const StepView& view) {
+    if (limp_since_ns < 0 && view.diagnostics.mode == firmware::OperatingMode::limp_home) {
+      limp_since_ns = view.now_ns;
+    }
+  };
+  const ClosedLoopResult r = run(s, false, hooks);
+  expect_safe(r);
+  ASSERT_GE(limp_since_ns, 0);
+  // Three 5-ms cycles after the last frame (sent at most 5 ms before the fault), plus a step.
+  EXPECT_LE(limp_since_ns - 5'600'000'000, 21'000'000);
+  EXPECT_EQ(r.final_diagnostics.mode, firmware::OperatingMode::limp_home);
+  EXPECT_TRUE(r.final_diagnostics.faults.ecu_comms);
+}
+
+TEST(ClosedLoop, InvalidCalibrationOverrideIsALocatedError) {
+  scenario::Scenario s = load("upshift.toml");
+  s.tcu->calibration.push_back({"lockup_slip_rpm", 5000.0, 42});
+  auto configuration = scenario::build_configuration(s);
+  ASSERT_TRUE(configuration.ok());
+  auto calibration = build_calibration(s, configuration.value(), false);
+  ASSERT_FALSE(calibration.ok());
+  EXPECT_EQ(calibration.error().line, 42U);
+  EXPECT_NE(calibration.error().message().find("lockup_slip_rpm"), std::string::npos);
+
+  s.tcu->calibration.back() = {"no_such_parameter", 1.0, 7};
+  auto unknown = build_calibration(s, configuration.value(), false);
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().line, 7U);
+}
+
+}  // namespace
+}  // namespace flyshift::sim

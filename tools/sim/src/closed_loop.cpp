@@ -1,0 +1,248 @@
+#include "flyshift/sim/closed_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "flyshift/firmware/calibration_table.hpp"
+#include "flyshift/hal/clock.hpp"
+#include "flyshift/hal/memory_bus.hpp"
+#include "flyshift/model/coefficients.hpp"
+#include "flyshift/model/units.hpp"
+#include "flyshift/plant/vehicle_can_adapter.hpp"
+
+namespace flyshift::sim {
+
+namespace {
+
+constexpr std::int64_t kNsPerMs = 1'000'000;
+
+plant::Selector selector_of(const std::string& name) {
+  if (name == "P") return plant::Selector::park;
+  if (name == "R") return plant::Selector::reverse;
+  if (name == "N") return plant::Selector::neutral;
+  if (name == "M") return plant::Selector::manual;
+  return plant::Selector::drive;
+}
+
+// The driver at time t: the pedal interpolated, the rest held from the earlier row.
+plant::DriverControls driver_at(const scenario::Scenario& scenario, double t_s) {
+  plant::DriverControls driver{};
+  if (scenario.driver_inputs.empty()) {
+    driver.tvo = scenario.driver ? scenario.driver->tvo : 0.0;
+    return driver;
+  }
+  const auto& rows = scenario.driver_inputs;
+  std::size_t k = 0;
+  while (k + 1 < rows.size() && rows[k + 1].t_s <= t_s)
+    ++k;
+  const scenario::DriverInputSample& row = rows[k];
+  driver.tvo = row.tvo;
+  if (k + 1 < rows.size() && t_s > row.t_s) {
+    const scenario::DriverInputSample& next = rows[k + 1];
+    driver.tvo += (next.tvo - row.tvo) * (t_s - row.t_s) / (next.t_s - row.t_s);
+  }
+  driver.selector = selector_of(row.selector);
+  driver.kickdown = row.kickdown;
+  driver.brake_pressure_bar = row.brake_bar;
+  driver.brake_switch = row.brake_bar > 0.0;
+  driver.paddle_up = row.paddle_up;
+  driver.paddle_down = row.paddle_down;
+  return driver;
+}
+
+firmware::ShiftStrategy strategy_of(const std::string& name) {
+  if (name == "min_slip") return firmware::ShiftStrategy::min_slip;
+  if (name == "comfort") return firmware::ShiftStrategy::comfort;
+  return firmware::ShiftStrategy::max_power;
+}
+
+}  // namespace
+
+scenario::Result<firmware::Calibration<double>> build_calibration(
+    const scenario::Scenario& scenario, const model::PlantConfiguration& configuration,
+    bool baseline) {
+  firmware::Calibration<double> c{};
+  const model::DrivelineParameters& d = configuration.driveline;
+  const model::DesignCoefficients k = model::design_coefficients(d, configuration.vehicle);
+  c.has_planetary = d.has_planetary;
+  c.J_1_kg_m2 = d.J_1_kg_m2;
+  c.J_f_kg_m2 = d.has_planetary ? d.J_f_kg_m2 : 0.0;
+  c.J_p_kg_m2 = d.J_p_kg_m2;
+  c.J_l_kg_m2 = k.J_l;
+  c.k_f_n_m_s2 = d.has_planetary ? d.k_f_n_m_s2 : 0.0;
+  c.alpha_p = k.alpha_p;
+  c.alpha_s = k.alpha_s;
+  c.mass_kg = configuration.vehicle.mass_kg;
+  c.wheel_radius_m = configuration.vehicle.wheel_radius_m;
+  c.final_drive_ratio = configuration.vehicle.final_drive_ratio;
+  c.coastdown_f0_n = configuration.vehicle.coastdown_f0_n;
+  c.coastdown_f2_n_s2_m2 = configuration.vehicle.coastdown_f2_n_s2_m2;
+  for (std::size_t g = 0; g < c.gear_ratios.size(); ++g)
+    c.gear_ratios[g] = d.gear_ratios[g];
+  c.clutch_hold_capacity_nm = configuration.clutch.max_capacity_nm;
+  c.engine_request_max_nm = configuration.engine.max_torque_nm;
+
+  const scenario::TcuSettings settings = scenario.tcu.value_or(scenario::TcuSettings{});
+  c.strategy = baseline ? firmware::ShiftStrategy::amt_baseline : strategy_of(settings.strategy);
+  c.schedule_mode = settings.schedule == "speed_maps" ? firmware::ScheduleMode::speed_maps
+                                                      : firmware::ScheduleMode::rpm_rule;
+  c.max_auto_gear = settings.max_gear;
+  if (scenario.driver) {
+    c.upshift_rpm = scenario.driver->upshift_rpm;
+    c.downshift_rpm = scenario.driver->downshift_rpm;
+    c.max_auto_gear = std::min(c.max_auto_gear, scenario.driver->max_gear);
+  }
+  for (const scenario::ParameterOverride& override : settings.calibration) {
+    bool found = false;
+    for (const auto& parameter : firmware::kCalibrationParameters<double>) {
+      if (parameter.name == override.name) {
+        c.*parameter.member = override.value;
+        found = true;
+      }
+    }
+    if (!found) {
+      return scenario::InputError{scenario.source_file, override.line, 0,
+                                  "tcu.calibration." + override.name,
+                                  "unknown calibration parameter"};
+    }
+  }
+  const firmware::CalibrationCheck check = firmware::validate(c);
+  if (!check.ok()) {
+    std::size_t line = 0;
+    for (const scenario::ParameterOverride& override : settings.calibration) {
+      if (override.name == check.parameter) line = override.line;
+    }
+    return scenario::InputError{scenario.source_file, line, 0,
+                                "tcu.calibration." + std::string(check.parameter),
+                                "invalid calibration: " + std::string(check.reason)};
+  }
+  return c;
+}
+
+ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
+                                 const model::PlantConfiguration& configuration,
+                                 const firmware::Calibration<double>& calibration,
+                                 const ClosedLoopHooks& hooks) {
+  ClosedLoopResult result;
+  model::Plant plant(configuration);
+  const plant::DriverControls driver0 = driver_at(scenario, 0.0);
+  const model::InitialCondition initial{
+      scenario.v0_kmh, scenario.gear0, driver0.tvo,
+      scenario.gear0 != 0 ? configuration.clutch.max_capacity_nm : 0.0};
+  plant.reset(initial);
+  plant::VehicleCanOptions options{};
+  options.engine = configuration.engine;
+  plant::VehicleCanAdapter vehicle(options, initial);
+
+  hal::SimulatedClock clock;
+  hal::MemoryBus bus(&clock, false);
+  auto tcu_node = std::make_unique<hal::StaticMemoryBusNode<512>>(bus);
+  auto vehicle_node = std::make_unique<hal::StaticMemoryBusNode<512>>(bus);
+  auto tcu = std::make_unique<firmware::Tcu<double>>();
+  static_cast<void>(tcu->configure(calibration));
+
+  SafetyInvariants invariants({calibration.clutch_open_threshold_nm,
+                               calibration.clutch_open_threshold_nm + 0.5,
+                               calibration.lockup_slip_rpm, 2.0, calibration.engine_request_min_nm,
+                               calibration.engine_request_max_nm});
+  SummaryRecorder recorder;
+  model::PlantInputs inputs{};
+  inputs.tvo = driver0.tvo;
+  inputs.clutch_capacity_command_nm = initial.clutch_capacity_nm;
+  inputs.gear_command = initial.gear;
+  recorder.observe(plant.output(), inputs);
+
+  const auto substeps = std::max(
+      1LL, static_cast<long long>(std::llround(calibration.step_s / configuration.step_s)));
+  const auto step_ns = static_cast<std::int64_t>(std::llround(calibration.step_s * 1e9));
+  const auto steps = static_cast<long long>(std::llround(scenario.t_end_s / calibration.step_s));
+  std::vector<hal::CanFrame> to_tcu;
+  std::vector<hal::CanFrame> from_vehicle;
+  std::vector<hal::CanFrame> from_tcu(firmware::kMaxTxFramesPerStep);
+  to_tcu.reserve(64);
+  from_vehicle.reserve(64);
+  double last_slope_change_s = 0.0;
+  const double grade_settle_s = 2.0;
+
+  for (long long k = 0; k < steps; ++k) {
+    const std::int64_t now_ns = static_cast<std::int64_t>(k) * step_ns;
+    static_cast<void>(clock.advance_to_ns(now_ns));
+    const double t_s = static_cast<double>(now_ns) * 1e-9;
+    const plant::DriverControls driver = driver_at(scenario, t_s);
+    if (hooks.before_step) hooks.before_step(now_ns, vehicle);
+
+    from_vehicle.clear();
+    vehicle.transmit(now_ns, plant.output(), driver, from_vehicle);
+    for (const hal::CanFrame& frame : from_vehicle)
+      static_cast<void>(vehicle_node->send(frame));
+    to_tcu.clear();
+    hal::CanFrame frame{};
+    while (tcu_node->receive(frame) == hal::ReceiveStatus::kReceived) {
+      to_tcu.push_back(frame);
+      invariants.delivered(frame, now_ns);
+    }
+    from_tcu.resize(firmware::kMaxTxFramesPerStep);
+    if (hooks.around_tcu_step) hooks.around_tcu_step(true);
+    const std::size_t sent = tcu->step(now_ns, to_tcu, from_tcu);
+    if (hooks.around_tcu_step) hooks.around_tcu_step(false);
+    from_tcu.resize(sent);
+    for (const hal::CanFrame& out : from_tcu)
+      static_cast<void>(tcu_node->send(out));
+    while (vehicle_node->receive(frame) == hal::ReceiveStatus::kReceived)
+      vehicle.receive(now_ns, frame);
+    inputs = vehicle.plant_inputs(now_ns, driver);
+    result.frames_to_tcu += to_tcu.size();
+    result.frames_from_tcu += sent;
+    ++result.tcu_steps;
+
+    for (long long s = 0; s < substeps; ++s)
+      recorder.observe(plant.step(inputs), inputs);
+    const model::PlantOutput& output = plant.output();
+    const firmware::TcuDiagnostics<double>& diag = tcu->diagnostics();
+    invariants.check(now_ns, from_tcu, diag, output);
+
+    // Observer accuracy against the truth.
+    const model::PlantTruth& truth = output.truth;
+    ObserverAccuracy& accuracy = result.observer;
+    if (configuration.driveline.has_planetary && diag.estimates.valid) {
+      const double scale = std::max(std::abs(truth.w_f_rad_s), 50.0);
+      accuracy.max_flywheel_speed_error_pct =
+          std::max(accuracy.max_flywheel_speed_error_pct,
+                   100.0 * std::abs(diag.estimates.w_f_rad_s - truth.w_f_rad_s) / scale);
+    }
+    if (t_s > last_slope_change_s + grade_settle_s && truth.mechanical_gear != 0 &&
+        diag.estimates.valid && truth.clutch_state == model::ClutchState::locked &&
+        !diag.sequencer.shift_in_progress) {
+      const double grade_pct = 100.0 * configuration.slope;
+      accuracy.max_grade_error_pct_points = std::max(
+          accuracy.max_grade_error_pct_points, std::abs(diag.estimates.grade_pct - grade_pct));
+    }
+    if (truth.clutch_state == model::ClutchState::slipping && truth.clutch_capacity_nm > 20.0 &&
+        diag.estimates.topology == firmware::ObserverTopology::slipping) {
+      ++accuracy.slipping_samples;
+      const double error_nm = std::abs(diag.estimates.T_cl_nm - truth.T_cl_nm);
+      accuracy.max_slipping_clutch_error_pct = std::max(
+          accuracy.max_slipping_clutch_error_pct, 100.0 * error_nm / truth.clutch_capacity_nm);
+      accuracy.max_slipping_clutch_error_rated_pct =
+          std::max(accuracy.max_slipping_clutch_error_rated_pct,
+                   100.0 * error_nm / configuration.clutch.max_capacity_nm);
+      accuracy.slipping_errors_pct.push_back(100.0 * error_nm / truth.clutch_capacity_nm);
+    }
+    if (hooks.sink) hooks.sink(StepView{now_ns, output, inputs, diag, to_tcu, from_tcu});
+    if (scenario.stop_at_kmh && model::m_s_to_kmh(truth.v_m_s) >= *scenario.stop_at_kmh) break;
+  }
+  if (!result.observer.slipping_errors_pct.empty()) {
+    std::vector<double>& errors = result.observer.slipping_errors_pct;
+    std::sort(errors.begin(), errors.end());
+    result.observer.p95_slipping_clutch_error_pct = errors[errors.size() * 95 / 100];
+    errors.clear();
+    errors.shrink_to_fit();
+  }
+  result.summary = recorder.summary();
+  result.safety = invariants.report();
+  result.final_diagnostics = tcu->diagnostics();
+  return result;
+}
+
+}  // namespace flyshift::sim
