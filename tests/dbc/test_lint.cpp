@@ -39,6 +39,49 @@ TEST(DbcLint, MultiplexedSignalsWithDifferentValuesMayShareBits) {
   EXPECT_EQ(count_code(findings, "signal-overlap"), 1U);  // Q and R, both m2
 }
 
+// cantools' multiplex_2.dbc "Extended": S5 (S0 = 1) shares bits with S2, S3, S4, which hang
+// off S1, which is present only when S0 = 0. Exclusive along the cascade, so no finding; a
+// signal on the same branch that shares bits still is one.
+TEST(DbcLint, CascadedMultiplexingSeparatesBranchesButNotOneBranch) {
+  const std::string message =
+      "BU_: A\nBO_ 2348875518 Extended: 8 A\n"
+      " SG_ S8 m2 : 40|8@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S7 m1 : 40|24@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S6 M : 32|8@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S5 m1 : 4|28@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S4 m2 : 8|24@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S3 m0 : 16|16@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S2 m0 : 8|8@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S1 m0M : 4|4@1- (1,0) [0|0] \"\" A\n"
+      " SG_ S0 M : 0|4@1- (1,0) [0|0] \"\" A\n";
+  const std::string mux_values =
+      "SG_MUL_VAL_ 2348875518 S8 S6 2-2;\nSG_MUL_VAL_ 2348875518 S7 S6 1-1;\n"
+      "SG_MUL_VAL_ 2348875518 S5 S0 1-1;\nSG_MUL_VAL_ 2348875518 S4 S1 2-2;\n"
+      "SG_MUL_VAL_ 2348875518 S3 S1 0-0;\nSG_MUL_VAL_ 2348875518 S2 S1 0-0;\n"
+      "SG_MUL_VAL_ 2348875518 S1 S0 0-0;\n";
+  EXPECT_EQ(count_code(lint_text(message + mux_values), "signal-overlap"), 0U);
+  // S9 under S1 = 2 (so S0 = 0) on S4's bits: the same branch, a real overlap.
+  const std::string same_branch = message + " SG_ S9 m2 : 24|8@1+ (1,0) [0|0] \"\" A\n" +
+                                  mux_values + "SG_MUL_VAL_ 2348875518 S9 S1 2-2;\n";
+  const auto findings = lint_text(same_branch);
+  ASSERT_EQ(count_code(findings, "signal-overlap"), 1U);
+  const auto found = std::find_if(findings.begin(), findings.end(),
+                                  [](const Diagnostic& d) { return d.code == "signal-overlap"; });
+  EXPECT_NE(found->message.find("S9"), std::string::npos) << found->message;
+  EXPECT_NE(found->message.find("S4"), std::string::npos) << found->message;
+}
+
+// A multiplexor cycle (someone else's broken file) ends the cascade instead of looping.
+TEST(DbcLint, MultiplexorCycleTerminates) {
+  const auto findings = lint_text(
+      "BU_: A\nBO_ 1 M: 8 A\n SG_ X m1M : 0|8@1+ (1,0) [0|255] \"u\" A\n SG_ Y m1M : 8|8@1+ "
+      "(1,0) [0|255] \"u\" A\n SG_ Z m2 : 0|16@1+ (1,0) [0|65535] \"u\" A\n"
+      "SG_MUL_VAL_ 1 X Y 1-1;\nSG_MUL_VAL_ 1 Y X 1-1;\nSG_MUL_VAL_ 1 Z X 2-2;\n");
+  // Following the cycle once, X's cascade holds X = 1 (through Y) and Z's holds X = 1 and
+  // X = 2: Z can never be present, so it overlaps nothing; X and Y share no bit.
+  EXPECT_EQ(count_code(findings, "signal-overlap"), 0U);
+}
+
 TEST(DbcLint, FindsSignalsBeyondTheMessage) {
   const auto findings = lint_text(
       "BU_: A\nBO_ 1 M: 2 A\n SG_ X : 8|9@1+ (1,0) [0|1] \"u\" A\n SG_ Y : 23|4@0+ (1,0) [0|1] "

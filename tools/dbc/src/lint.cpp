@@ -5,6 +5,7 @@
 #include <cmath>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "flyshift/dbc/signal_codec.hpp"
 
@@ -20,31 +21,69 @@ std::string quoted(const Message& message, const Signal& signal) {
   return "'" + message.name + "." + signal.name + "'";
 }
 
-// Two signals can appear in the same frame unless simple multiplexing separates them.
-bool can_coexist(const Signal& a, const Signal& b) {
-  const auto is_muxed = [](const Signal& s) {
-    return s.multiplex_role == MultiplexRole::multiplexed ||
-           s.multiplex_role == MultiplexRole::multiplexed_multiplexor;
-  };
-  if (!is_muxed(a) || !is_muxed(b)) return true;
-  if (a.extended_multiplexing.empty() && b.extended_multiplexing.empty()) {
-    return a.multiplex_value == b.multiplex_value;
-  }
-  // Extended: exclusive when both hang off one multiplexor with disjoint ranges.
-  for (const auto& entry_a : a.extended_multiplexing) {
-    for (const auto& entry_b : b.extended_multiplexing) {
-      if (entry_a.multiplexor != entry_b.multiplexor) continue;
-      const bool overlapping =
-          std::any_of(entry_a.ranges.begin(), entry_a.ranges.end(), [&](const MultiplexRange& ra) {
-            return std::any_of(
-                entry_b.ranges.begin(), entry_b.ranges.end(),
-                [&](const MultiplexRange& rb) { return ra.low <= rb.high && rb.low <= ra.high; });
-          });
-      if (!overlapping) return false;
+bool is_multiplexed(const Signal& signal) {
+  return signal.multiplex_role == MultiplexRole::multiplexed ||
+         signal.multiplex_role == MultiplexRole::multiplexed_multiplexor;
+}
+
+// A necessary condition for a signal to be present: `multiplexor` has a value in `ranges`.
+struct PresenceCondition {
+  std::string multiplexor;
+  std::vector<MultiplexRange> ranges;
+};
+
+// Every condition a signal's presence implies, along the whole multiplexor cascade (the
+// conditions of its multiplexors, of theirs, ...), with the rules signal_is_present()
+// decodes by: SG_MUL_VAL_ when given, else the message's plain multiplexor (M).
+void collect_conditions(const Message& message, const Signal& signal,
+                        std::set<std::string>& visited, std::vector<PresenceCondition>& out) {
+  if (!visited.insert(signal.name).second) return;  // a cycle in someone else's file
+  std::vector<PresenceCondition> own;
+  if (!signal.extended_multiplexing.empty()) {
+    for (const auto& entry : signal.extended_multiplexing)
+      own.push_back({entry.multiplexor, entry.ranges});
+  } else if (is_multiplexed(signal)) {
+    const auto found = std::find_if(
+        message.signals.begin(), message.signals.end(),
+        [](const Signal& s) { return s.multiplex_role == MultiplexRole::multiplexor; });
+    if (found != message.signals.end()) {
+      own.push_back({found->name, {{signal.multiplex_value, signal.multiplex_value}}});
     }
   }
-  if (a.extended_multiplexing.empty() || b.extended_multiplexing.empty()) {
-    return a.multiplex_value == b.multiplex_value;
+  for (const auto& condition : own) {
+    if (const Signal* multiplexor = message.find_signal(condition.multiplexor)) {
+      collect_conditions(message, *multiplexor, visited, out);
+    }
+    out.push_back(condition);
+  }
+}
+
+std::vector<PresenceCondition> presence_conditions(const Message& message, const Signal& signal) {
+  std::set<std::string> visited;
+  std::vector<PresenceCondition> out;
+  collect_conditions(message, signal, visited, out);
+  return out;
+}
+
+bool ranges_overlap(const std::vector<MultiplexRange>& a, const std::vector<MultiplexRange>& b) {
+  return std::any_of(a.begin(), a.end(), [&](const MultiplexRange& ra) {
+    return std::any_of(b.begin(), b.end(), [&](const MultiplexRange& rb) {
+      return ra.low <= rb.high && rb.low <= ra.high;
+    });
+  });
+}
+
+// Two signals can appear in the same frame unless some multiplexor on their cascades must
+// take disjoint values for them (S5 under S0 = 1 excludes S2 under S1 = 0 when S1 itself
+// needs S0 = 0).
+bool can_coexist(const std::vector<PresenceCondition>& a, const std::vector<PresenceCondition>& b) {
+  for (const auto& condition_a : a) {
+    for (const auto& condition_b : b) {
+      if (condition_a.multiplexor == condition_b.multiplexor &&
+          !ranges_overlap(condition_a.ranges, condition_b.ranges)) {
+        return false;
+      }
+    }
   }
   return true;
 }
@@ -144,6 +183,10 @@ std::vector<Diagnostic> lint_database(const Database& database) {
       }
     }
     // Overlap, limited to signals that fit (the others are already reported).
+    std::vector<std::vector<PresenceCondition>> conditions;
+    conditions.reserve(message.signals.size());
+    for (const Signal& signal : message.signals)
+      conditions.push_back(presence_conditions(message, signal));
     for (std::size_t i = 0; i < message.signals.size(); ++i) {
       const Signal& a = message.signals[i];
       if (signal_required_bytes(a) > message.length_bytes) continue;
@@ -151,7 +194,10 @@ std::vector<Diagnostic> lint_database(const Database& database) {
       const std::set<std::uint32_t> set_a(bits_a.begin(), bits_a.end());
       for (std::size_t j = i + 1; j < message.signals.size(); ++j) {
         const Signal& b = message.signals[j];
-        if (signal_required_bytes(b) > message.length_bytes || !can_coexist(a, b)) continue;
+        if (signal_required_bytes(b) > message.length_bytes ||
+            !can_coexist(conditions[i], conditions[j])) {
+          continue;
+        }
         const auto bits_b = signal_bit_positions(b);
         if (std::any_of(bits_b.begin(), bits_b.end(),
                         [&](std::uint32_t bit) { return set_a.contains(bit); })) {
