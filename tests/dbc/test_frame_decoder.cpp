@@ -73,5 +73,27 @@ TEST(DbcFrameDecoder, ExtendedMultiplexingFollowsTheCascade) {
   EXPECT_EQ(names(out), (std::vector<std::string>{"Top", "Other"}));
 }
 
+// Someone else's broken file: X is multiplexed by Y and Y by X. The cycle makes both
+// absent (and Z under X too); the plain signal still decodes, and nothing recurses for ever.
+TEST(DbcFrameDecoder, MultiplexorCycleMakesItsSignalsAbsent) {
+  const ParseResult parsed = parse_dbc(R"dbc(BU_: A
+BO_ 1 Cycle: 8 A
+ SG_ X m1M : 0|8@1+ (1,0) [0|255] "" A
+ SG_ Y m1M : 8|8@1+ (1,0) [0|255] "" A
+ SG_ Z m2 : 16|8@1+ (1,0) [0|255] "" A
+ SG_ Plain : 24|8@1+ (1,0) [0|255] "" A
+SG_MUL_VAL_ 1 X Y 1-1;
+SG_MUL_VAL_ 1 Y X 1-1;
+SG_MUL_VAL_ 1 Z X 2-2;
+)dbc",
+                                       ParseMode::tolerant);
+  const FrameDecoder decoder(parsed.database);
+  const Message* message = decoder.find(1, false);
+  ASSERT_NE(message, nullptr);
+  std::vector<DecodedSignal> out;
+  EXPECT_EQ(decoder.decode(*message, std::vector<std::uint8_t>{1, 1, 2, 9, 0, 0, 0, 0}, out), 0U);
+  EXPECT_EQ(names(out), (std::vector<std::string>{"Plain"}));
+}
+
 }  // namespace
 }  // namespace flyshift::dbc

@@ -144,18 +144,24 @@ double raw_maximum(const Signal& signal) {
   return std::ldexp(1.0, static_cast<int>(signal.bit_length)) - 1.0;
 }
 
-bool signal_is_present(const Message& message, const Signal& signal,
-                       std::span<const std::uint8_t> payload) {
+namespace {
+
+// `depth`: multiplexors followed so far. A cascade cannot be longer than the message has
+// signals; a longer one is a cycle (SG_MUL_VAL_ A B and B A in a broken file), and a signal
+// on a cycle is taken as absent instead of recursing without end.
+bool is_present_at_depth(const Message& message, const Signal& signal,
+                         std::span<const std::uint8_t> payload, std::size_t depth) {
   // SG_MUL_VAL_ decides when given, whatever the SG_ line's indicator says (files written
   // by some tools mark a cascaded multiplexor plain "M").
   if (signal.extended_multiplexing.empty() && signal.multiplex_role != MultiplexRole::multiplexed &&
       signal.multiplex_role != MultiplexRole::multiplexed_multiplexor) {
     return true;
   }
+  if (depth > message.signals.size()) return false;
   // Reads a multiplexor, and requires it present itself (cascaded multiplexing).
   const auto multiplexor_value = [&](const Signal& multiplexor, std::uint64_t& value) {
     if (signal_required_bytes(multiplexor) > payload.size()) return false;
-    if (!signal_is_present(message, multiplexor, payload)) return false;
+    if (!is_present_at_depth(message, multiplexor, payload, depth + 1)) return false;
     value = extract_raw_bits(payload, multiplexor);
     return true;
   };
@@ -181,6 +187,13 @@ bool signal_is_present(const Message& message, const Signal& signal,
   if (found == message.signals.end()) return false;
   std::uint64_t value = 0;
   return multiplexor_value(*found, value) && value == signal.multiplex_value;
+}
+
+}  // namespace
+
+bool signal_is_present(const Message& message, const Signal& signal,
+                       std::span<const std::uint8_t> payload) {
+  return is_present_at_depth(message, signal, payload, 0);
 }
 
 }  // namespace flyshift::dbc
