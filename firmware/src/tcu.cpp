@@ -1,5 +1,7 @@
 #include "flyshift/firmware/tcu.hpp"
 
+#include <cmath>
+
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/firmware/fixed_point.hpp"
 #include "flyshift/firmware/fixed_point_can.hpp"
@@ -187,7 +189,7 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
   // The time step is checked: a step late or early by more than half a period is counted
   // (the control laws use the calibrated period; the timeouts use the real time).
   const std::int64_t period_ns =
-      static_cast<std::int64_t>(to_double(calibration_.step_s) * 1e9 + 0.5);
+      static_cast<std::int64_t>(std::llround(to_double(calibration_.step_s) * 1e9));
   if (diag_.steps > 0) {
     const std::int64_t spacing = now_ns - last_now_ns_;
     if (spacing < period_ns / 2 || spacing > period_ns + period_ns / 2) ++diag_.timing_faults;

@@ -1,3 +1,4 @@
 add_subdirectory(hal)
 add_subdirectory(plant)
 add_subdirectory(dbc)
+add_subdirectory(tcu)

@@ -15,8 +15,6 @@ namespace flyshift::sim {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
-
 plant::Selector selector_of(const std::string& name) {
   if (name == "P") return plant::Selector::park;
   if (name == "R") return plant::Selector::reverse;

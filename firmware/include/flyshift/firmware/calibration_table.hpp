@@ -13,8 +13,8 @@ template <typename Scalar>
 struct CalibrationParameter {
   std::string_view name;
   std::string_view unit;
-  double minimum;
-  double maximum;
+  double minimum = 0.0;
+  double maximum = 0.0;
   std::string_view doc;
   Scalar Calibration<Scalar>::*member;
 };
@@ -24,6 +24,8 @@ using P = CalibrationParameter<Scalar>;
 
 // clang-format off
 template <typename Scalar>
+// constexpr, hence constant-initialised: clang-tidy 14 flags every variable template here.
+// NOLINTNEXTLINE(bugprone-dynamic-static-initializers)
 inline constexpr std::array kCalibrationParameters = {
   P<Scalar>{"J_1_kg_m2", "kg m^2", 0.01, 5.0, "engine-side inertia (Table 1)", &Calibration<Scalar>::J_1_kg_m2},
   P<Scalar>{"J_f_kg_m2", "kg m^2", 0.0, 50.0, "flywheel inertia on the sun (Table 1)", &Calibration<Scalar>::J_f_kg_m2},
