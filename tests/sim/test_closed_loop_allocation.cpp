@@ -13,8 +13,12 @@
 #include "flyshift/sim/closed_loop.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/allocator_interface.h>
 #define FLYSHIFT_ASAN 1
+// Exported by the sanitizer runtime (compiler-rt's sanitizer/allocator_interface.h, which
+// GCC 12 does not install): called for every allocation the sanitizer's allocator makes.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(  // NOLINT(readability-identifier-naming)
+    void (*malloc_hook)(const volatile void*, std::size_t),
+    void (*free_hook)(const volatile void*));
 #endif
 
 namespace {
@@ -98,6 +102,9 @@ TEST(ClosedLoopAllocation, TcuStepAllocatesNothingInSixtySeconds) {
     g_in_step.store(in_step);
     if (!in_step) ++steps;
   };
+#if defined(FLYSHIFT_ASAN)
+  ASSERT_NE(g_hooks_installed, 0);  // the sanitizer took the hooks
+#endif
   // The trap works: an allocation inside the window is seen.
   g_in_step.store(true);
   { const std::vector<int> probe(3); }

@@ -6,6 +6,7 @@ add_library(flyshift_sim_core
   src/manoeuvre_summary.cpp
   src/trajectory_csv.cpp
   src/closed_loop.cpp
+  src/vehicle_side.cpp
   src/safety_invariants.cpp)
 add_library(flyshift::sim_core ALIAS flyshift_sim_core)
 target_include_directories(flyshift_sim_core PUBLIC include)

@@ -10,44 +10,11 @@
 #include "flyshift/model/coefficients.hpp"
 #include "flyshift/model/units.hpp"
 #include "flyshift/plant/vehicle_can_adapter.hpp"
+#include "flyshift/sim/vehicle_side.hpp"
 
 namespace flyshift::sim {
 
 namespace {
-
-plant::Selector selector_of(const std::string& name) {
-  if (name == "P") return plant::Selector::park;
-  if (name == "R") return plant::Selector::reverse;
-  if (name == "N") return plant::Selector::neutral;
-  if (name == "M") return plant::Selector::manual;
-  return plant::Selector::drive;
-}
-
-// The driver at time t: the pedal interpolated, the rest held from the earlier row.
-plant::DriverControls driver_at(const scenario::Scenario& scenario, double t_s) {
-  plant::DriverControls driver{};
-  if (scenario.driver_inputs.empty()) {
-    driver.tvo = scenario.driver ? scenario.driver->tvo : 0.0;
-    return driver;
-  }
-  const auto& rows = scenario.driver_inputs;
-  std::size_t k = 0;
-  while (k + 1 < rows.size() && rows[k + 1].t_s <= t_s)
-    ++k;
-  const scenario::DriverInputSample& row = rows[k];
-  driver.tvo = row.tvo;
-  if (k + 1 < rows.size() && t_s > row.t_s) {
-    const scenario::DriverInputSample& next = rows[k + 1];
-    driver.tvo += (next.tvo - row.tvo) * (t_s - row.t_s) / (next.t_s - row.t_s);
-  }
-  driver.selector = selector_of(row.selector);
-  driver.kickdown = row.kickdown;
-  driver.brake_pressure_bar = row.brake_bar;
-  driver.brake_switch = row.brake_bar > 0.0;
-  driver.paddle_up = row.paddle_up;
-  driver.paddle_down = row.paddle_down;
-  return driver;
-}
 
 firmware::ShiftStrategy strategy_of(const std::string& name) {
   if (name == "min_slip") return firmware::ShiftStrategy::min_slip;
@@ -123,15 +90,7 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
                                  const firmware::Calibration<double>& calibration,
                                  const ClosedLoopHooks& hooks) {
   ClosedLoopResult result;
-  model::Plant plant(configuration);
-  const plant::DriverControls driver0 = driver_at(scenario, 0.0);
-  const model::InitialCondition initial{
-      scenario.v0_kmh, scenario.gear0, driver0.tvo,
-      scenario.gear0 != 0 ? configuration.clutch.max_capacity_nm : 0.0};
-  plant.reset(initial);
-  plant::VehicleCanOptions options{};
-  options.engine = configuration.engine;
-  plant::VehicleCanAdapter vehicle(options, initial);
+  VehicleSide vehicle(scenario, configuration, calibration.step_s);
 
   hal::SimulatedClock clock;
   hal::MemoryBus bus(&clock, false);
@@ -144,34 +103,21 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
                                calibration.clutch_open_threshold_nm + 0.5,
                                calibration.lockup_slip_rpm, 2.0, calibration.engine_request_min_nm,
                                calibration.engine_request_max_nm});
-  SummaryRecorder recorder;
-  model::PlantInputs inputs{};
-  inputs.tvo = driver0.tvo;
-  inputs.clutch_capacity_command_nm = initial.clutch_capacity_nm;
-  inputs.gear_command = initial.gear;
-  recorder.observe(plant.output(), inputs);
-
-  const auto substeps = std::max(
-      1LL, static_cast<long long>(std::llround(calibration.step_s / configuration.step_s)));
-  const auto step_ns = static_cast<std::int64_t>(std::llround(calibration.step_s * 1e9));
-  const auto steps = static_cast<long long>(std::llround(scenario.t_end_s / calibration.step_s));
   std::vector<hal::CanFrame> to_tcu;
   std::vector<hal::CanFrame> from_vehicle;
   std::vector<hal::CanFrame> from_tcu(firmware::kMaxTxFramesPerStep);
   to_tcu.reserve(64);
   from_vehicle.reserve(64);
-  double last_slope_change_s = 0.0;
   const double grade_settle_s = 2.0;
 
-  for (long long k = 0; k < steps; ++k) {
-    const std::int64_t now_ns = static_cast<std::int64_t>(k) * step_ns;
+  for (long long k = 0; k < vehicle.step_count(); ++k) {
+    const std::int64_t now_ns = static_cast<std::int64_t>(k) * vehicle.step_ns();
     static_cast<void>(clock.advance_to_ns(now_ns));
     const double t_s = static_cast<double>(now_ns) * 1e-9;
-    const plant::DriverControls driver = driver_at(scenario, t_s);
-    if (hooks.before_step) hooks.before_step(now_ns, vehicle);
+    if (hooks.before_step) hooks.before_step(now_ns, vehicle.adapter());
 
     from_vehicle.clear();
-    vehicle.transmit(now_ns, plant.output(), driver, from_vehicle);
+    vehicle.transmit(now_ns, from_vehicle);
     for (const hal::CanFrame& frame : from_vehicle)
       static_cast<void>(vehicle_node->send(frame));
     to_tcu.clear();
@@ -187,21 +133,19 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
     from_tcu.resize(sent);
     for (const hal::CanFrame& out : from_tcu)
       static_cast<void>(tcu_node->send(out));
-    while (vehicle_node->receive(frame) == hal::ReceiveStatus::kReceived)
+    while (vehicle_node->receive(frame) == hal::ReceiveStatus::kReceived) {
       vehicle.receive(now_ns, frame);
-    inputs = vehicle.plant_inputs(now_ns, driver);
+    }
     result.frames_to_tcu += to_tcu.size();
     result.frames_from_tcu += sent;
     ++result.tcu_steps;
 
-    for (long long s = 0; s < substeps; ++s)
-      recorder.observe(plant.step(inputs), inputs);
-    const model::PlantOutput& output = plant.output();
+    // Observer accuracy against the truth at the step's instant (before the plant moves on).
+    const model::PlantTruth truth = vehicle.output().truth;
+    const bool go_on = vehicle.advance(now_ns);
+    const model::PlantOutput& output = vehicle.output();
     const firmware::TcuDiagnostics<double>& diag = tcu->diagnostics();
     invariants.check(now_ns, from_tcu, diag, output);
-
-    // Observer accuracy against the truth.
-    const model::PlantTruth& truth = output.truth;
     ObserverAccuracy& accuracy = result.observer;
     if (configuration.driveline.has_planetary && diag.estimates.valid) {
       const double scale = std::max(std::abs(truth.w_f_rad_s), 50.0);
@@ -209,9 +153,8 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
           std::max(accuracy.max_flywheel_speed_error_pct,
                    100.0 * std::abs(diag.estimates.w_f_rad_s - truth.w_f_rad_s) / scale);
     }
-    if (t_s > last_slope_change_s + grade_settle_s && truth.mechanical_gear != 0 &&
-        diag.estimates.valid && truth.clutch_state == model::ClutchState::locked &&
-        !diag.sequencer.shift_in_progress) {
+    if (t_s > grade_settle_s && truth.mechanical_gear != 0 && diag.estimates.valid &&
+        truth.clutch_state == model::ClutchState::locked && !diag.sequencer.shift_in_progress) {
       const double grade_pct = 100.0 * configuration.slope;
       accuracy.max_grade_error_pct_points = std::max(
           accuracy.max_grade_error_pct_points, std::abs(diag.estimates.grade_pct - grade_pct));
@@ -227,8 +170,8 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
                    100.0 * error_nm / configuration.clutch.max_capacity_nm);
       accuracy.slipping_errors_pct.push_back(100.0 * error_nm / truth.clutch_capacity_nm);
     }
-    if (hooks.sink) hooks.sink(StepView{now_ns, output, inputs, diag, to_tcu, from_tcu});
-    if (scenario.stop_at_kmh && model::m_s_to_kmh(truth.v_m_s) >= *scenario.stop_at_kmh) break;
+    if (hooks.sink) hooks.sink(StepView{now_ns, output, vehicle.inputs(), diag, to_tcu, from_tcu});
+    if (!go_on) break;
   }
   if (!result.observer.slipping_errors_pct.empty()) {
     std::vector<double>& errors = result.observer.slipping_errors_pct;
@@ -237,7 +180,7 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
     errors.clear();
     errors.shrink_to_fit();
   }
-  result.summary = recorder.summary();
+  result.summary = vehicle.summary();
   result.safety = invariants.report();
   result.final_diagnostics = tcu->diagnostics();
   return result;
