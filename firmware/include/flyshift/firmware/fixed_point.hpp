@@ -15,6 +15,8 @@
 //                                                          Not for w² (1e6 overflows), energy
 //                                                          in J, or dt = 1 ms (raw 65.5 -> 66:
 //                                                          a 0.7 % error in every integration)
+//                                                          nor CAN signals with raw counts
+//                                                          beyond +-32767 (fixed_point_can.hpp)
 //   Q40_24  int64    [-5.5e11, 5.5e11]         5.96e-8     observer and controller states in
 //                                                          SI units: w² and J·w² (to ~1e7),
 //                                                          energies in J, dt = 1 ms (relative
@@ -71,9 +73,9 @@ struct Uint128 {
     return a.low <=> b.low;
   }
   friend constexpr Uint128 operator+(const Uint128& a, const Uint128& b) noexcept {
-    const std::uint64_t low = a.low + b.low;
-    const std::uint64_t carry = low < a.low ? 1U : 0U;
-    return {a.high + b.high + carry, low};
+    const std::uint64_t sum_low = a.low + b.low;
+    const std::uint64_t carry = sum_low < a.low ? 1U : 0U;
+    return {a.high + b.high + carry, sum_low};
   }
   friend constexpr Uint128 operator-(const Uint128& a, const Uint128& b) noexcept {
     const std::uint64_t borrow = a.low < b.low ? 1U : 0U;
@@ -108,14 +110,26 @@ constexpr Uint128 multiply_wide(std::uint64_t a, std::uint64_t b) noexcept {
           (middle << 32U) | (low_low & kLow32)};
 }
 
+// What converts to Fixed exactly (or saturating): any integer type but bool.
+template <typename T>
+concept NonBoolIntegral = std::integral<T> && !std::same_as<T, bool>;
+
 // The unsigned type wide enough for the magnitude of a product or a shifted dividend.
 template <typename Storage>
 using WideMagnitude = std::conditional_t<(sizeof(Storage) <= 4), std::uint64_t, Uint128>;
 
-constexpr std::uint64_t low_limb(std::uint64_t value) noexcept { return value; }
-constexpr std::uint64_t low_limb(const Uint128& value) noexcept { return value.low; }
-constexpr bool fits_uint64(std::uint64_t /*value*/) noexcept { return true; }
-constexpr bool fits_uint64(const Uint128& value) noexcept { return value.high == 0; }
+constexpr std::uint64_t low_limb(std::uint64_t value) noexcept {
+  return value;
+}
+constexpr std::uint64_t low_limb(const Uint128& value) noexcept {
+  return value.low;
+}
+constexpr bool fits_uint64(std::uint64_t /*value*/) noexcept {
+  return true;
+}
+constexpr bool fits_uint64(const Uint128& value) noexcept {
+  return value.high == 0;
+}
 
 template <typename Wide>
 constexpr Wide multiply_magnitudes(std::uint64_t a, std::uint64_t b) noexcept {
@@ -182,7 +196,9 @@ constexpr std::uint64_t sqrt_rounded(const Wide& radicand) noexcept {
   Wide remainder = radicand;
   Wide root{0};
   Wide bit = Wide{1} << (kWidth - 2);
-  while (bit > remainder) bit = bit >> 2;
+  while (bit > remainder) {
+    bit = bit >> 2;
+  }
   while (bit != Wide{0}) {
     const Wide trial = root + bit;
     if (remainder >= trial) {
@@ -203,6 +219,10 @@ template <int FractionBits, typename Storage = std::int32_t>
 class Fixed {
   static_assert(std::is_integral_v<Storage> && std::is_signed_v<Storage> && sizeof(Storage) <= 8,
                 "Fixed needs a signed integer storage of at most 64 bits");
+  // The class constants are constexpr, hence constant-initialized; clang-tidy 14's
+  // bugprone-dynamic-static-initializers cannot evaluate initializers that depend on the
+  // template parameters and reports them anyway.
+  // NOLINTBEGIN(bugprone-dynamic-static-initializers)
   static constexpr int kStorageBits = std::numeric_limits<Storage>::digits + 1;
   static_assert(FractionBits >= 0 && FractionBits <= kStorageBits - 2,
                 "Fixed needs 0 <= FractionBits <= storage bits - 2 (so that 1 is representable)");
@@ -214,19 +234,20 @@ class Fixed {
   // Largest magnitude of a positive (negative) result.
   static constexpr std::uint64_t kPositiveLimit = static_cast<std::uint64_t>(kRawMax);
   static constexpr std::uint64_t kNegativeLimit = kPositiveLimit + 1U;
+  static constexpr double kScale = static_cast<double>(std::uint64_t{1} << FractionBits);
 
  public:
   using storage_type = Storage;
   static constexpr int fraction_bits = FractionBits;
   static constexpr int integer_bits = kStorageBits - FractionBits;
+  // NOLINTEND(bugprone-dynamic-static-initializers)
 
   constexpr Fixed() noexcept = default;
 
   // Integers convert exactly, or saturate. Implicit like int -> double, so that generic code
   // (`x * 2`, `x < 0`, Eigen's Scalar(0)) reads the same for every scalar; floating-point
   // values have no such constructor (their conversion rounds, so it is spelled from_double).
-  template <std::integral Integer>
-    requires(!std::same_as<Integer, bool>)
+  template <detail::NonBoolIntegral Integer>
   constexpr Fixed(Integer value) noexcept : raw_(saturate_integer(value)) {}
   template <std::floating_point Floating>
   Fixed(Floating) = delete;  // use from_double / from_float
@@ -280,8 +301,10 @@ class Fixed {
   [[nodiscard]] constexpr std::int64_t round_to_integer() const noexcept {
     const std::uint64_t rounded =
         detail::shift_right_rounded<std::uint64_t>(magnitude(raw_), FractionBits);
-    // rounded <= 2^(B-1-F) <= 2^63 / 4, so the negation cannot overflow.
-    return raw_ < 0 ? -static_cast<std::int64_t>(rounded) : static_cast<std::int64_t>(rounded);
+    // rounded <= 2^(B-1-F); with F = 0 and int64 storage that is 2^63 for lowest(), which
+    // only the unsigned negation (then the modular conversion) turns into INT64_MIN.
+    return raw_ < 0 ? static_cast<std::int64_t>(std::uint64_t{0} - rounded)
+                    : static_cast<std::int64_t>(rounded);
   }
 
   friend constexpr bool operator==(const Fixed&, const Fixed&) noexcept = default;
@@ -345,8 +368,6 @@ class Fixed {
   constexpr Fixed& operator/=(Fixed other) noexcept { return *this = *this / other; }
 
  private:
-  static constexpr double kScale = static_cast<double>(std::uint64_t{1} << FractionBits);
-
   template <std::integral Integer>
   static constexpr Storage saturate_integer(Integer value) noexcept {
     // The integer range that fits, [kRawMin >> F, kRawMax >> F] (arithmetic shift: floor).

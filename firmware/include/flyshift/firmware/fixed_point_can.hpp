@@ -7,6 +7,13 @@
 // to the format's resolution (0.01 in Q16_16 is 655/65536, -0.055 %). Q40_24 keeps that
 // error below 1e-5 for factors down to 0.01; Q16_16 suits factors of 2^-k or >= 1.
 // from_int64 saturates raw values beyond the format's integer range.
+//
+// Range note: the codec also holds the raw count (value - offset) / factor in the scalar
+// type, so a signal's raw values must lie in the format's integer range. Q16_16 reaches
+// counts of +-32767 only: ECU_EngineData's EngineSpeed_rpm (0.25 rpm, 16 bits unsigned)
+// works up to 8191.75 rpm, and above that encodes 32768 counts (8192 rpm) and decodes any
+// count above 32767 as 8192 rpm, with no codec flag (the signal's raw limit saturates the
+// same way). Use Q40_24 for unsigned 16-bit and wider signals.
 #pragma once
 
 #include <cstdint>

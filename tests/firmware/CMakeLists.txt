@@ -1,0 +1,20 @@
+# Unit tests of the firmware's fixed-point scalar (Q16_16, Q40_24): rounding, saturation,
+# sqrt, Eigen and CAN-codec integration, and a property test against an __int128 reference.
+# Two flag sets in one program: firmware_flags_check.cpp is built under
+# flyshift::firmware_flags (no exceptions, no RTTI; it #errors otherwise),
+# fixed_point_test.cpp with the host's ordinary flags (it #errors without exceptions), and
+# the tests check that both give the same results.
+add_library(flyshift_fixed_point_flags_check OBJECT firmware_flags_check.cpp)
+target_link_libraries(flyshift_fixed_point_flags_check PRIVATE
+  flyshift::firmware_numeric flyshift::firmware_flags)
+
+add_executable(flyshift-test-fixed-point fixed_point_test.cpp
+                                         $<TARGET_OBJECTS:flyshift_fixed_point_flags_check>)
+# The numeric headers' include directory only, so that no firmware flag reaches this target.
+target_include_directories(flyshift-test-fixed-point PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)
+target_link_libraries(flyshift-test-fixed-point PRIVATE
+  flyshift::warnings Eigen3::Eigen flyshift::can GTest::gtest_main)
+gtest_discover_tests(flyshift-test-fixed-point TEST_PREFIX "firmware.")
+# The labels as a directory property: gtest_discover_tests(PROPERTIES LABELS "a;b") would
+# split the list and keep only "a".
+set_property(DIRECTORY PROPERTY LABELS unit firmware)
