@@ -1,10 +1,12 @@
 // Compiled with flyshift::firmware_flags (no exceptions, no RTTI) and the project warnings:
-// proves the generated codecs are firmware-clean for float and double physical values.
+// proves the generated codecs are firmware-clean for float and double physical values, for
+// the contract and for the shapes of tests/dbc/data/codec_shapes.dbc.
 #include <array>
 #include <cstdint>
 
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/can/flyshift_hil.hpp"
+#include "flyshift/test/codec_shapes.hpp"
 
 namespace {
 
@@ -33,6 +35,14 @@ bool all_messages() {
       round_trip<can::hil::HIL_TickAck, Scalar>() &&
       round_trip<can::hil::HIL_ScenarioControl, Scalar>() &&
       round_trip<can::hil::HIL_ScenarioStatus, Scalar>();
+  // The shapes the contract does not use: Motorola, 64-bit, IEEE, multiplexing, FD.
+  namespace shapes = flyshift::test_shapes;
+  ok = ok && round_trip<shapes::MotorolaMix, Scalar>() &&
+       round_trip<shapes::IntelUnsigned64, Scalar>() &&
+       round_trip<shapes::IntelSigned64, Scalar>() &&
+       round_trip<shapes::MotorolaScaled64, Scalar>() && round_trip<shapes::Floats, Scalar>() &&
+       round_trip<shapes::Double, Scalar>() && round_trip<shapes::Multiplexed, Scalar>() &&
+       round_trip<shapes::Extended, Scalar>() && round_trip<shapes::Fd64, Scalar>();
   std::array<std::uint8_t, can::ECU_EngineData::kLengthBytes> payload{};
   ok = ok && can::ECU_EngineData::e2e_protect(payload, 1U).ok() &&
        can::ECU_EngineData::e2e_crc_ok(payload);

@@ -1,5 +1,5 @@
-// A naive bit-by-bit reference decoder, written from the DBC definition of bit numbering
-// only, against the library's signal codec and the generated codecs, on random frames.
+// The naive bit-by-bit reference decoder (reference_decoder.hpp) against the library's
+// signal codec and the contract's generated codecs, on random frames.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -11,33 +11,13 @@
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/dbc/parser.hpp"
 #include "flyshift/dbc/signal_codec.hpp"
+#include "reference_decoder.hpp"
 
 namespace flyshift::dbc {
 namespace {
 
-int payload_bit(const std::vector<std::uint8_t>& payload, std::uint32_t byte, std::uint32_t bit) {
-  return (payload[byte] >> bit) & 1;
-}
-
-// Intel: bit k of the value sits at DBC bit start + k (byte = n / 8, bit = n % 8).
-// Motorola: number the bits of the frame big-endian, 0 = MSB of byte 0; the start bit's
-// big-endian index is 8 * (start / 8) + 7 - start % 8, and the value's bits follow it in
-// that order, most significant first.
 std::uint64_t reference_raw(const std::vector<std::uint8_t>& payload, const Signal& signal) {
-  std::uint64_t value = 0;
-  if (signal.byte_order == ByteOrder::little_endian) {
-    for (std::uint32_t k = 0; k < signal.bit_length; ++k) {
-      const std::uint32_t n = signal.start_bit + k;
-      value |= static_cast<std::uint64_t>(payload_bit(payload, n / 8, n % 8)) << k;
-    }
-    return value;
-  }
-  const std::uint32_t first = 8 * (signal.start_bit / 8) + 7 - signal.start_bit % 8;
-  for (std::uint32_t k = 0; k < signal.bit_length; ++k) {
-    const std::uint32_t n = first + k;
-    value = (value << 1U) | static_cast<std::uint64_t>(payload_bit(payload, n / 8, 7 - n % 8));
-  }
-  return value;
+  return reference::raw_bits(payload, signal);
 }
 
 Signal random_signal(std::mt19937_64& random, std::uint32_t length_bytes) {

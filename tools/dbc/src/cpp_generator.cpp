@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -165,6 +167,7 @@ struct SignalPlan {
   MemberKind kind = MemberKind::integer;
   std::string raw_type;
   std::int64_t start_raw = 0;
+  double start_value = 0.0;  // GenSigStartValue as written (IEEE signals: the raw float)
   bool is_multiplexor = false;
 };
 
@@ -174,6 +177,20 @@ std::string raw_integer_type(const Signal& signal) {
   const std::uint32_t bits = signal.bit_length;
   const std::uint32_t width = bits <= 8 ? 8 : bits <= 16 ? 16 : bits <= 32 ? 32 : 64;
   return std::string(signal.is_signed ? "std::int" : "std::uint") + std::to_string(width) + "_t";
+}
+
+// The bit pattern of `value` as the signal's IEEE type (float or double).
+std::uint64_t ieee_bits(const Signal& signal, double value) {
+  if (signal.value_type == ValueType::ieee_float) {
+    const auto limit = static_cast<double>(std::numeric_limits<float>::max());
+    return std::bit_cast<std::uint32_t>(static_cast<float>(std::clamp(value, -limit, limit)));
+  }
+  return std::bit_cast<std::uint64_t>(value);
+}
+
+// Unsigned 64-bit raw values do not all fit the int64 the other integer paths use.
+bool is_unsigned64(const Signal& signal) {
+  return !signal.is_signed && signal.bit_length == 64 && signal.value_type == ValueType::integer;
 }
 
 bool is_integer_valued(const Signal& signal) {
@@ -279,6 +296,7 @@ class Generator {
         p.kind = MemberKind::integer;
       }
       if (const auto start = database_.signal_attribute_number(signal, "GenSigStartValue")) {
+        p.start_value = *start;
         p.start_raw = static_cast<std::int64_t>(std::llround(*start));
       }
       const auto low = static_cast<std::int64_t>(raw_minimum(signal));
@@ -333,6 +351,10 @@ class Generator {
 
     if (!message.comment.empty()) out_ << "// " << one_line(message.comment) << "\n";
     out_ << "struct " << name << " {\n";
+    // The support types by name, whatever namespace the header is generated into.
+    out_ << "  using CodecResult = ::flyshift::can::CodecResult;\n"
+         << "  using CodecStatus = ::flyshift::can::CodecStatus;\n"
+         << "  template <typename S>\n  using ScalarTraits = ::flyshift::can::ScalarTraits<S>;\n";
     out_ << "  static constexpr std::string_view kName = \"" << message.name << "\";\n";
     out_ << "  static constexpr std::uint32_t kFrameId = " << hex_literal(message.id) << ";\n";
     out_ << "  static constexpr bool kIsExtended = " << (message.is_extended ? "true" : "false")
@@ -430,7 +452,7 @@ class Generator {
   }
 
   static std::string raw_start_literal(const SignalPlan& p) {
-    if (p.kind == MemberKind::ieee) return "0U";
+    if (p.kind == MemberKind::ieee) return hex_literal(ieee_bits(*p.signal, p.start_value));
     if (p.signal->is_signed) return std::to_string(p.start_raw);
     return std::to_string(p.start_raw) + "U";
   }
@@ -442,7 +464,8 @@ class Generator {
         return "ScalarTraits<Scalar>::from_double(" +
                double_literal(static_cast<double>(p.start_raw) * s.factor + s.offset) + ")";
       case MemberKind::ieee:
-        return "ScalarTraits<Scalar>::from_double(" + double_literal(s.offset) + ")";
+        return "ScalarTraits<Scalar>::from_double(" +
+               double_literal(p.start_value * s.factor + s.offset) + ")";
       case MemberKind::enumeration:
         return "static_cast<" + p.enum_type + ">(" + raw_start_literal(p) + ")";
       case MemberKind::boolean:
@@ -462,6 +485,22 @@ class Generator {
     if (p.kind == MemberKind::integer && s.has_physical_range()) {
       low = std::max(low, static_cast<std::int64_t>(std::ceil(s.minimum)));
       high = std::min(high, static_cast<std::int64_t>(std::floor(s.maximum)));
+      if (high < low) high = low;
+    }
+    return {low, high};
+  }
+
+  // integer_limits() for unsigned 64-bit signals, whose raw values reach 2^64 - 1.
+  static std::pair<std::uint64_t, std::uint64_t> unsigned64_limits(const SignalPlan& p) {
+    const Signal& s = *p.signal;
+    std::uint64_t low = 0;
+    std::uint64_t high = std::numeric_limits<std::uint64_t>::max();
+    if (p.kind == MemberKind::integer && s.has_physical_range()) {
+      constexpr double kTwoTo64 = 18446744073709551616.0;
+      const double minimum = std::ceil(s.minimum);
+      const double maximum = std::floor(s.maximum);
+      if (minimum > 0.0) low = minimum >= kTwoTo64 ? high : static_cast<std::uint64_t>(minimum);
+      if (maximum < kTwoTo64) high = maximum <= 0.0 ? 0U : static_cast<std::uint64_t>(maximum);
       if (high < low) high = low;
     }
     return {low, high};
@@ -573,6 +612,41 @@ class Generator {
          << ", " << int_literal(raw_high) << ", " << int_literal(p.start_raw) << "};\n";
   }
 
+  // IEEE signals under the same policy as the others: not finite -> the start value;
+  // beyond [min, max] (when the DBC gives one) or beyond the IEEE type -> saturated.
+  void ieee_encode(const SignalPlan& p) {
+    const Signal& s = *p.signal;
+    const bool single = s.value_type == ValueType::ieee_float;
+    const std::string ieee = single ? "float" : "double";
+    const double limit = single ? static_cast<double>(std::numeric_limits<float>::max())
+                                : std::numeric_limits<double>::max();
+    out_ << "      Scalar value = physical." << p.member << ";\n"
+         << "      if (!Traits::is_finite(value)) {\n"
+         << "        result.flag(CodecStatus::not_finite, kBit);\n"
+         << "        raw." << p.member << " = " << raw_start_literal(p) << ";\n"
+         << "      } else {\n";
+    if (s.has_physical_range()) {
+      out_ << "        if (value < Traits::from_double(" << double_literal(s.minimum) << ")) {\n"
+           << "          value = Traits::from_double(" << double_literal(s.minimum) << ");\n"
+           << "          result.flag(CodecStatus::saturated, kBit);\n"
+           << "        } else if (value > Traits::from_double(" << double_literal(s.maximum)
+           << ")) {\n"
+           << "          value = Traits::from_double(" << double_literal(s.maximum) << ");\n"
+           << "          result.flag(CodecStatus::saturated, kBit);\n        }\n";
+    }
+    out_ << "        double scaled = static_cast<double>((value - Traits::from_double("
+         << double_literal(s.offset) << ")) / Traits::from_double(" << double_literal(s.factor)
+         << "));\n"
+         << "        if (scaled < -" << double_literal(limit) << ") {\n"
+         << "          scaled = -" << double_literal(limit) << ";\n"
+         << "          result.flag(CodecStatus::saturated, kBit);\n"
+         << "        } else if (scaled > " << double_literal(limit) << ") {\n"
+         << "          scaled = " << double_literal(limit) << ";\n"
+         << "          result.flag(CodecStatus::saturated, kBit);\n        }\n"
+         << "        raw." << p.member << " = std::bit_cast<" << p.raw_type << ">(static_cast<"
+         << ieee << ">(scaled));\n      }\n";
+  }
+
   void encode(const std::vector<SignalPlan>& plans) {
     out_
         << "\n  // Physical -> raw: rounds to nearest, saturates to [min, max] and reports it.\n"
@@ -592,21 +666,21 @@ class Generator {
           out_ << "      raw." << p.member << " = static_cast<" << p.raw_type
                << ">(kLimits.encode(physical." << p.member << ", kBit, result));\n";
           break;
-        case MemberKind::ieee: {
-          const bool single = s.value_type == ValueType::ieee_float;
-          const std::string ieee = single ? "float" : "double";
-          out_ << "      const Scalar value = physical." << p.member << ";\n"
-               << "      if (!Traits::is_finite(value)) result.flag(CodecStatus::not_finite, "
-                  "kBit);\n"
-               << "      const " << ieee << " ieee = static_cast<" << ieee
-               << ">((value - Traits::from_double(" << double_literal(s.offset)
-               << ")) / Traits::from_double(" << double_literal(s.factor) << "));\n"
-               << "      raw." << p.member << " = std::bit_cast<" << p.raw_type << ">(ieee);\n";
+        case MemberKind::ieee:
+          ieee_encode(p);
           break;
-        }
         case MemberKind::enumeration:
         case MemberKind::boolean:
         case MemberKind::integer: {
+          if (is_unsigned64(s)) {
+            const auto [low, high] = unsigned64_limits(p);
+            out_ << "      constexpr ::flyshift::can::detail::UnsignedSignal kLimits{"
+                 << std::to_string(low) << "ULL, " << std::to_string(high) << "ULL};\n";
+            out_ << "      raw." << p.member
+                 << " = kLimits.encode(static_cast<std::uint64_t>(physical." << p.member
+                 << "), kBit, result);\n";
+            break;
+          }
           const auto [low, high] = integer_limits(p);
           out_ << "      constexpr ::flyshift::can::detail::IntegerSignal kLimits{"
                << int_literal(low) << ", " << int_literal(high) << "};\n";
@@ -637,26 +711,46 @@ class Generator {
       switch (p.kind) {
         case MemberKind::scaled:
           scaled_constants(p);
-          out_ << "      physical." << p.member
-               << " = kLimits.decode(static_cast<std::int64_t>(raw." << p.member
-               << "), kBit, result);\n";
+          if (is_unsigned64(s)) {
+            out_ << "      physical." << p.member << " = kLimits.decode_unsigned64(raw." << p.member
+                 << ", kBit, result);\n";
+          } else {
+            out_ << "      physical." << p.member
+                 << " = kLimits.decode(static_cast<std::int64_t>(raw." << p.member
+                 << "), kBit, result);\n";
+          }
           break;
         case MemberKind::ieee: {
           const std::string ieee = s.value_type == ValueType::ieee_float ? "float" : "double";
           out_ << "      physical." << p.member << " = static_cast<Scalar>(std::bit_cast<" << ieee
                << ">(raw." << p.member << ")) * Traits::from_double(" << double_literal(s.factor)
-               << ") + Traits::from_double(" << double_literal(s.offset) << ");\n"
-               << "      static_cast<void>(kBit);\n";
+               << ") + Traits::from_double(" << double_literal(s.offset) << ");\n";
+          if (s.has_physical_range()) {
+            out_ << "      if (!Traits::is_finite(physical." << p.member << ") || physical."
+                 << p.member << " < Traits::from_double(" << double_literal(s.minimum)
+                 << ") || physical." << p.member << " > Traits::from_double("
+                 << double_literal(s.maximum) << ")) {\n"
+                 << "        result.flag(CodecStatus::out_of_range, kBit);\n      }\n";
+          } else {
+            out_ << "      static_cast<void>(kBit);\n";
+          }
           break;
         }
         case MemberKind::enumeration:
         case MemberKind::boolean:
         case MemberKind::integer: {
-          const auto [low, high] = integer_limits(p);
-          out_ << "      constexpr ::flyshift::can::detail::IntegerSignal kLimits{"
-               << int_literal(low) << ", " << int_literal(high) << "};\n"
-               << "      kLimits.check(static_cast<std::int64_t>(raw." << p.member
-               << "), kBit, result);\n";
+          if (is_unsigned64(s)) {
+            const auto [low, high] = unsigned64_limits(p);
+            out_ << "      constexpr ::flyshift::can::detail::UnsignedSignal kLimits{"
+                 << std::to_string(low) << "ULL, " << std::to_string(high) << "ULL};\n"
+                 << "      kLimits.check(raw." << p.member << ", kBit, result);\n";
+          } else {
+            const auto [low, high] = integer_limits(p);
+            out_ << "      constexpr ::flyshift::can::detail::IntegerSignal kLimits{"
+                 << int_literal(low) << ", " << int_literal(high) << "};\n"
+                 << "      kLimits.check(static_cast<std::int64_t>(raw." << p.member
+                 << "), kBit, result);\n";
+          }
           if (p.kind == MemberKind::boolean) {
             out_ << "      physical." << p.member << " = raw." << p.member << " != 0U;\n";
           } else if (p.kind == MemberKind::enumeration) {
@@ -708,7 +802,7 @@ class Generator {
          << "  static constexpr std::size_t kE2eCrcByte = " << crc_byte << "U;\n"
          << "  [[nodiscard]] static constexpr std::uint8_t e2e_crc(std::span<const std::uint8_t> "
             "payload) noexcept {\n"
-         << "    return e2e_profile1_crc(kE2eDataId, payload, kE2eCrcByte);\n  }\n"
+         << "    return ::flyshift::can::e2e_profile1_crc(kE2eDataId, payload, kE2eCrcByte);\n  }\n"
          << "  // Sets the alive counter and the CRC of a packed payload.\n"
          << "  [[nodiscard]] static constexpr CodecResult e2e_protect(std::span<std::uint8_t> "
             "payload,\n"
@@ -733,7 +827,7 @@ class Generator {
 
   void message_table() {
     out_ << "// Every message of the file, for dispatch and supervision tables.\n"
-         << "inline constexpr std::array<MessageInfo, " << count_messages()
+         << "inline constexpr std::array<::flyshift::can::MessageInfo, " << count_messages()
          << "U> kMessages = {{\n";
     for (const Message& message : database_.messages) {
       if (message.name == "VECTOR__INDEPENDENT_SIG_MSG") continue;

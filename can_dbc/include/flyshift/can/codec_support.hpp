@@ -7,7 +7,10 @@
 //   to that limit, the frame is still produced, and the result says `saturated` with the
 //   signal's bit set in `signal_mask`. A value that is not finite (NaN, infinity) encodes
 //   the signal's start value (GenSigStartValue) and says `not_finite`. Scaling rounds to the
-//   nearest raw integer, halves away from zero (never truncation).
+//   nearest raw integer, halves away from zero (never truncation). IEEE float/double
+//   signals follow the same rules (saturated also when a value exceeds what the IEEE type
+//   holds). A scaled signal of 64 unsigned bits encodes raw values up to 2^63 - 1 only
+//   (saturated above); it decodes its whole range, and unscaled 64-bit values go both ways.
 // - decode: raw values are converted as they are; a result outside [min, max] is delivered
 //   unchanged and flagged `out_of_range`, so the receiver decides (plausibility checks).
 // - pack/unpack: the byte span must be exactly the message's length, else `wrong_length`
@@ -17,6 +20,7 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 
 namespace flyshift::can {
@@ -66,6 +70,10 @@ struct ScalarTraits<Scalar> {
   // Nearest integer, halves away from zero. x - trunc(x) is exact in binary floating point,
   // so the tie test is exact too (adding 0.5 first would misround 0.49999997f).
   static constexpr std::int64_t round_to_int64(Scalar value) noexcept {
+    // Saturates beyond int64 (a converted 2^63 - 1 rounds up to 2^63, which no cast takes).
+    constexpr auto kTwoTo63 = static_cast<Scalar>(9223372036854775808.0);  // exact in float too
+    if (value >= kTwoTo63) return std::numeric_limits<std::int64_t>::max();
+    if (value < -kTwoTo63) return std::numeric_limits<std::int64_t>::min();
     auto truncated = static_cast<std::int64_t>(value);
     const Scalar fraction = value - static_cast<Scalar>(truncated);
     if (fraction >= static_cast<Scalar>(0.5)) {
@@ -135,6 +143,19 @@ struct ScaledSignal {
     if (value < minimum || value > maximum) result.flag(CodecStatus::out_of_range, bit);
     return value;
   }
+
+  // An unsigned 64-bit raw value, which from_int64 cannot take whole: its upper 63 bits
+  // and its lowest bit separately.
+  [[nodiscard]] constexpr Scalar decode_unsigned64(std::uint64_t raw, std::uint64_t bit,
+                                                   CodecResult& result) const noexcept {
+    using Traits = ScalarTraits<Scalar>;
+    const Scalar whole =
+        Traits::from_int64(static_cast<std::int64_t>(raw >> 1U)) * Traits::from_int64(2) +
+        Traits::from_int64(static_cast<std::int64_t>(raw & 1U));
+    const Scalar value = whole * factor + offset;
+    if (value < minimum || value > maximum) result.flag(CodecStatus::out_of_range, bit);
+    return value;
+  }
 };
 
 // Integer-valued signals (factor 1, offset 0), enums and flags.
@@ -155,6 +176,28 @@ struct IntegerSignal {
     return value;
   }
   constexpr void check(std::int64_t value, std::uint64_t bit, CodecResult& result) const noexcept {
+    if (value < minimum || value > maximum) result.flag(CodecStatus::out_of_range, bit);
+  }
+};
+
+// Unsigned 64-bit integer signals, whose values do not all fit IntegerSignal's int64.
+struct UnsignedSignal {
+  std::uint64_t minimum;
+  std::uint64_t maximum;
+
+  [[nodiscard]] constexpr std::uint64_t encode(std::uint64_t value, std::uint64_t bit,
+                                               CodecResult& result) const noexcept {
+    if (value < minimum) {
+      result.flag(CodecStatus::saturated, bit);
+      return minimum;
+    }
+    if (value > maximum) {
+      result.flag(CodecStatus::saturated, bit);
+      return maximum;
+    }
+    return value;
+  }
+  constexpr void check(std::uint64_t value, std::uint64_t bit, CodecResult& result) const noexcept {
     if (value < minimum || value > maximum) result.flag(CodecStatus::out_of_range, bit);
   }
 };
