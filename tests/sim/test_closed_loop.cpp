@@ -85,6 +85,10 @@ TEST(ClosedLoop, DownshiftOnTheSlopeFatHasNoTorqueGapBaselineHasOne) {
   const ShiftRecord& a = amt.summary.shifts[0];
   EXPECT_GT(f.min_acceleration_m_s2, f.acceleration_before_m_s2 - 0.2);
   EXPECT_LT(a.min_acceleration_m_s2, a.acceleration_before_m_s2 - 0.5);
+  // In output torque: the FAT keeps the drive, the baseline's opens to nothing.
+  EXPECT_LT(f.torque_gap_depth_pct, 5.0);
+  EXPECT_GT(a.torque_gap_depth_pct, 90.0);
+  EXPECT_GT(a.torque_gap_length_s, 0.1);
   EXPECT_LT(fat.observer.max_grade_error_pct_points, 0.5);
 }
 

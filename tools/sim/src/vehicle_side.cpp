@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "flyshift/model/coefficients.hpp"
 #include "flyshift/model/units.hpp"
 
 namespace flyshift::sim {
@@ -62,7 +63,10 @@ VehicleSide::VehicleSide(const scenario::Scenario& scenario,
     : scenario_(scenario),
       configuration_(configuration),
       plant_(configuration),
-      adapter_(adapter_options(configuration), initial_condition(scenario, configuration)) {
+      adapter_(adapter_options(configuration), initial_condition(scenario, configuration)),
+      recorder_(OutputShaft{
+          model::design_coefficients(configuration.driveline, configuration.vehicle).J_l,
+          configuration.vehicle.wheel_radius_m / configuration.vehicle.final_drive_ratio}) {
   const model::InitialCondition initial = initial_condition(scenario, configuration);
   plant_.reset(initial);
   driver_ = driver_at(scenario, 0.0);

@@ -18,6 +18,21 @@ struct ShiftRecord {
   double acceleration_before_m_s2 = 0.0;
   double min_acceleration_m_s2 = 0.0;
   double clutch_energy_j = 0.0;
+  // Output torque (secondary shaft, T_out = J_l w_l' + T_l): what the shift does to the
+  // drive. Known only when the recorder was given the vehicle's inertia (else 0).
+  double output_torque_before_nm = 0.0;
+  double min_output_torque_nm = 0.0;
+  double torque_gap_depth_pct = 0.0;  // (before - min) / before
+  double torque_gap_length_s = 0.0;   // time spent below 90 % of the torque before
+  // Peak |jerk| of the acceleration low-passed at 50 ms, in the shift and the 0.3 s after
+  // the lock-up (the lurch).
+  double peak_jerk_m_s3 = 0.0;
+};
+
+// What the recorder needs to turn acceleration into output torque.
+struct OutputShaft {
+  double J_l_kg_m2 = 0.0;       // vehicle inertia on the secondary shaft (eq. 1)
+  double metres_per_rad = 0.0;  // R / tau_f
 };
 
 struct ManoeuvreSummary {
@@ -35,6 +50,8 @@ struct ManoeuvreSummary {
 // Watches plant outputs step by step and builds the summary.
 class SummaryRecorder {
  public:
+  SummaryRecorder() = default;
+  explicit SummaryRecorder(OutputShaft shaft) : shaft_(shaft) {}
   void observe(const model::PlantOutput& output, const model::PlantInputs& inputs);
   [[nodiscard]] const ManoeuvreSummary& summary() const { return summary_; }
 
@@ -52,6 +69,11 @@ class SummaryRecorder {
   double release_start_command_nm_ = 0.0;
   double last_clutch_command_nm_ = 0.0;
   bool started_ = false;
+  OutputShaft shaft_{};
+  double last_output_torque_nm_ = 0.0;
+  double last_t_s_ = 0.0;
+  double filtered_a_m_s2_ = 0.0;
+  double jerk_until_s_ = -1.0;  // after a lock-up, keep the last shift's jerk peak open
 };
 
 // Human-readable report.
