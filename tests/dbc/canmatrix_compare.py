@@ -125,9 +125,9 @@ def canmatrix_expectation(frame, payload):
     return result
 
 
-def candump_line(index, frame, payload):
-    arbitration = frame.arbitration_id
-    ident = ("%08X" % arbitration.id) if arbitration.extended else ("%03X" % arbitration.id)
+def candump_line(index, frame, payload, identifier):
+    ident_value, extended = identifier
+    ident = ("%08X" % ident_value) if extended else ("%03X" % ident_value)
     data = payload.hex().upper()
     separator = "##0" if (frame.is_fd or len(payload) > 8) else "#"
     return "(%d.000000) can0 %s%s%s\n" % (index, ident, separator, data)
@@ -143,7 +143,7 @@ def same_number(ours, theirs):
 
 def compare_file(path, tool, work_dir, rng, report):
     name = os.path.basename(path)
-    entry = {"file": name, "messages": 0, "signals": 0, "values": 0, "mismatches": [],
+    entry = {"file": name, "messages": 0, "signals": 0, "frames": 0, "values": 0, "mismatches": [],
              "excluded_frames": 0, "notes": []}
     captured = io.StringIO()
     try:
@@ -154,9 +154,15 @@ def compare_file(path, tool, work_dir, rng, report):
         entry["excluded"] = "canmatrix cannot load: %s" % (str(error).splitlines() or ["?"])[0]
         report["files"].append(entry)
         return
-    failed_message_lines = "b'BO_ " in captured.getvalue()
+    # The messages whose BO_ line canmatrix failed on, with the signals written under them
+    # in the file (which canmatrix then attaches to the message before).
+    failed_message_lines = set()
+    if "b'BO_ " in captured.getvalue():
+        failed_message_lines = signals_under_unparsed_messages(path, database)
     lowercase_multiplexor = messages_with_lowercase_multiplexor(path)
+    file_ids = message_file_ids(path)
     entry["explained"] = {}
+    entry["id_disagreements"] = 0
     log_path = os.path.join(work_dir, name + ".log")
     expectations = []
     signal_names = set()
@@ -167,6 +173,18 @@ def compare_file(path, tool, work_dir, rng, report):
                 entry["notes"].append("%s: length %d is no CAN (FD) frame length; no log line "
                                       "can carry it" % (frame.name, frame.size))
                 continue
+            # The frame goes into the log under the id flyshift-dbc reads from the BO_ line,
+            # so that an id the two read differently still has its signals compared.
+            theirs = (frame.arbitration_id.id, bool(frame.arbitration_id.extended))
+            identifier = flyshift_identifier(file_ids.get(frame.name), theirs)
+            if identifier != theirs:
+                entry["id_disagreements"] += 1
+                entry["notes"].append(
+                    "%s: BO_ id %d read by canmatrix as %s 0x%X, by flyshift-dbc as %s 0x%X "
+                    "(warning message-id); compared under flyshift-dbc's id" % (
+                        frame.name, file_ids[frame.name],
+                        "extended" if theirs[1] else "standard", theirs[0],
+                        "extended" if identifier[1] else "standard", identifier[0]))
             compared_any = False
             for payload in payloads_for(frame, rng):
                 try:
@@ -178,7 +196,7 @@ def compare_file(path, tool, work_dir, rng, report):
                         entry["notes"].append(note)
                     continue
                 index = len(expectations) + 1
-                log.write(candump_line(index, frame, payload))
+                log.write(candump_line(index, frame, payload, identifier))
                 expectations.append((frame, payload, expected))
                 compared_any = True
                 for signal_name in expected:
@@ -186,6 +204,7 @@ def compare_file(path, tool, work_dir, rng, report):
             if compared_any:
                 entry["messages"] += 1
     entry["signals"] = len(signal_names)
+    entry["frames"] = len(expectations)
     completed = subprocess.run([tool, "decode", path, log_path, "--csv"], capture_output=True,
                                text=True, encoding="utf-8", errors="replace")
     if completed.returncode != 0:
@@ -234,6 +253,41 @@ def compare_file(path, tool, work_dir, rng, report):
     report["files"].append(entry)
 
 
+def message_file_ids(path):
+    """The id each BO_ line writes, by message name."""
+    ids = {}
+    with open(path, "rb") as raw_file:
+        for line in raw_file.read().decode("utf-8", "replace").splitlines():
+            words = line.split()
+            if len(words) >= 3 and words[0] == "BO_" and words[1].isdigit():
+                ids[words[2].rstrip(":")] = int(words[1])
+    return ids
+
+
+def flyshift_identifier(file_id, fallback):
+    """(id, extended) as flyshift-dbc's parser reads a BO_ id: bit 31 marks an extended id,
+    and an id above 0x7FF without it is read as extended too (29 bits)."""
+    if file_id is None:
+        return fallback
+    if file_id & 0x80000000 or file_id > 0x7FF:
+        return (file_id & 0x1FFFFFFF, True)
+    return (file_id, False)
+
+
+def signals_under_unparsed_messages(path, database):
+    """Names of the signals the file lists under a BO_ line that canmatrix has no frame for."""
+    loaded = {frame.name for frame in database.frames}
+    names, current = set(), None
+    with open(path, "rb") as raw_file:
+        for line in raw_file.read().decode("utf-8", "replace").splitlines():
+            words = line.split()
+            if len(words) >= 3 and words[0] == "BO_":
+                current = words[2].rstrip(":")
+            elif len(words) >= 2 and words[0] == "SG_" and current and current not in loaded:
+                names.add(words[1])
+    return names
+
+
 def messages_with_lowercase_multiplexor(path):
     """Names of the messages whose SG_ lines use a lone 'm' indicator."""
     names, current = set(), None
@@ -269,7 +323,8 @@ def explain(frame, signal_name, only_ours, failed_message_lines, lowercase_multi
     if not only_ours:
         if signal is not None and not fits(signal, frame.size):
             return INPUT_SIGNAL_BEYOND_MESSAGE
-        return DEFECT_FAILED_MESSAGE_LINE if failed_message_lines else None
+        # Only a signal that the file writes under a message canmatrix failed to read.
+        return DEFECT_FAILED_MESSAGE_LINE if signal_name in failed_message_lines else None
     if frame.name in lowercase_multiplexor:
         return DEFECT_LOWERCASE_MULTIPLEXOR
     if signal is None:
@@ -335,7 +390,7 @@ def main():
     compared = [f for f in report["files"] if "excluded" not in f]
     excluded = [f for f in report["files"] if "excluded" in f]
     totals = {key: sum(f[key] for f in compared) for key in
-              ("messages", "signals", "values", "excluded_frames")}
+              ("messages", "signals", "frames", "values", "excluded_frames", "id_disagreements")}
     mismatches = sum(len(f["mismatches"]) for f in compared)
     report["summary"] = dict(totals, files_compared=len(compared), files_excluded=len(excluded),
                              mismatches=mismatches)
@@ -355,8 +410,9 @@ def main():
         if len(f["mismatches"]) > 5:
             print("MISMATCH %s: ... %d more" % (f["file"], len(f["mismatches"]) - 5))
     print("canmatrix agreement: %(files_compared)d files, %(messages)d messages, %(signals)d "
-          "signals, %(values)d values compared; %(mismatches)d mismatches; %(files_excluded)d "
-          "files and %(excluded_frames)d frames excluded" % report["summary"])
+          "signals, %(frames)d frames, %(values)d values compared; %(mismatches)d mismatches; "
+          "%(files_excluded)d files and %(excluded_frames)d frames excluded; %(id_disagreements)d "
+          "messages whose BO_ id the two read differently (see the notes)" % report["summary"])
     for reason, count in sorted(explained.items()):
         print("  explained (%d signal-presence differences): %s" % (count, reason))
     if args.report:
