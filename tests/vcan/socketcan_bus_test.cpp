@@ -90,6 +90,25 @@ TEST(SocketCanBus, FdIsRefusedWhenDisabled) {
   EXPECT_EQ(classic.send(CanFrame::classic(0x800, {})), SendStatus::kInvalidFrame);
 }
 
+// An interface with the classic MTU: FD stays off although the options ask for it, FD
+// frames are refused before they reach the kernel, classic frames travel.
+TEST(SocketCanBus, FdIsOffWhenTheMtuIsClassic) {
+  SocketCanBus sender;
+  SocketCanBus receiver;
+  ASSERT_EQ(sender.open(vcan_test::vcan_classic()), OpenStatus::kOk) << sender.last_error();
+  ASSERT_EQ(receiver.open(vcan_test::vcan_classic()), OpenStatus::kOk) << receiver.last_error();
+  EXPECT_FALSE(sender.supports_fd());
+  const std::array<std::uint8_t, 12> bytes{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  EXPECT_EQ(sender.send(CanFrame::fd(0x42, bytes)), SendStatus::kFdNotSupported);
+  const CanFrame classic = CanFrame::classic(0x43, std::span(bytes).first(8));
+  ASSERT_EQ(sender.send(classic), SendStatus::kSent) << sender.last_error();
+  CanFrame got;
+  ASSERT_EQ(receive_waiting(receiver, got), ReceiveStatus::kReceived);
+  EXPECT_TRUE(got.same_content(classic));
+  EXPECT_FALSE(got.is_fd());
+  EXPECT_EQ(receive_waiting(receiver, got, 200), ReceiveStatus::kEmpty);  // the FD frame never went
+}
+
 TEST_F(SocketCanBusTest, OwnFramesAreNotReceivedButOtherSocketsSeeThem) {
   ASSERT_EQ(a_.send(CanFrame::classic(0x10, {})), SendStatus::kSent);
   ASSERT_EQ(a_.send(CanFrame::classic(0x11, {})), SendStatus::kSent);

@@ -12,7 +12,7 @@ inline std::string env_or(const char* name, const char* fallback) {
   return value != nullptr && *value != '\0' ? value : fallback;
 }
 
-// Two interfaces that are up, and one that exists but is down.
+// Two interfaces that are up (CAN FD MTU), and one that exists but is down.
 inline std::string vcan0() {
   return env_or("FLYSHIFT_VCAN0", "vcan0");
 }
@@ -21,6 +21,10 @@ inline std::string vcan1() {
 }
 inline std::string vcan_down() {
   return env_or("FLYSHIFT_VCAN_DOWN", "vcan9");
+}
+// One that is up with the classic MTU (16): no CAN FD.
+inline std::string vcan_classic() {
+  return env_or("FLYSHIFT_VCAN_CLASSIC", "vcan8");
 }
 
 // The Python that has Debian's python3-can (a venv's python would not).
