@@ -23,7 +23,8 @@ def main():
         out.write(b"BO_ 12 Broken 8 X\n SG_ : |@@@ \x00\xff\n")
     bad_log = os.path.join(args.work, "bad.log")
     with open(bad_log, "w") as out:
-        out.write("(1.000000) can0 0A0#0102030405060708\nthis is not a candump line\n")
+        out.write("(1.000000) can0 0A0#0102030405060708\nthis is not a candump line\n"
+                  "DROPCOUNT: dropped 3 CAN frames on 'can0' socket (total drops 3)\n")
     header = os.path.join(args.work, "out", "never.hpp")
     failures = []
 
@@ -48,7 +49,8 @@ def main():
     expect("missing log", run(args.tool, "decode", args.dbc, missing + ".log"), 2,
            "cannot open log file")
     result = run(args.tool, "decode", args.dbc, bad_log)
-    expect("malformed log line", result, 0, "bad.log:2:")
+    expect("malformed log line", result, 0, "bad.log:2:", "1 malformed lines",
+           "3 frames lost by the recorder (DROPCOUNT)")
     if "ECU_EngineData" not in result.stdout:
         failures.append("malformed log line: the good frame was not decoded")
     result = run(args.tool, "generate", garbage, "--out", header, "--strict")

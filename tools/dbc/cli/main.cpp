@@ -258,7 +258,12 @@ int run_decode(const std::string& file, const std::string& log_path, bool csv, b
   std::fwrite(out.data(), 1, out.size(), stdout);
   std::fflush(stdout);
   std::cerr << log_path << ": " << reader.frames_read() << " frames, " << unknown_frames
-            << " with unknown ids, " << reader.error_count() << " malformed lines\n";
+            << " with unknown ids, " << reader.error_count() << " malformed lines";
+  // DROPCOUNT lines: the recorder says it lost frames, so the log is not the whole bus.
+  if (reader.dropped_frames() > 0) {
+    std::cerr << ", " << reader.dropped_frames() << " frames lost by the recorder (DROPCOUNT)";
+  }
+  std::cerr << '\n';
   if (reader.io_failed()) {
     std::cerr << log_path << ": error: read failed\n";
     return kExitUsage;
