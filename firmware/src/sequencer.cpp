@@ -136,11 +136,13 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
       want_engine(out_.engine.mode, request_nm_);
       if (in.engaged_gear == out_.to_gear) {
         out_.gear_request = GearRequest::hold;
-        // The baseline's upshift lets the clutch pull the engine down, as conventional
-        // AMTs do; its downshift blips the engine up first.
+        // Down shifts blip the engine up to the new gear's speed first (every strategy: with
+        // the engine spun up by the clutch alone, the car would pay for it with a lurch);
+        // the baseline's up shift lets the clutch pull the engine down, as conventional AMTs
+        // do; min_slip and comfort pull it down with the engine.
+        const bool down = out_.direction == ShiftDirection::down;
         const bool speed_control =
-            uses_speed_control() &&
-            !(c_.strategy == ShiftStrategy::amt_baseline && out_.direction == ShiftDirection::up);
+            down || (uses_speed_control() && c_.strategy != ShiftStrategy::amt_baseline);
         if (speed_control && handshake_.available()) {
           enter(ShiftPhase::ratio_change);
         } else {
@@ -217,6 +219,14 @@ void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
       }
       return;
     }
+  }
+  // Not locked, the clutch open (stopped, or stall protection opened it): a gear change
+  // needs no release; take the scheduler's gear before the next launch.
+  if (out_.clutch_open && clutch_reported_open(in) && in.allow_shift && in.feedback_ok &&
+      in.target_gear >= 1 &&
+      (in.target_gear == in.engaged_gear + 1 || in.target_gear == in.engaged_gear - 1)) {
+    start_shift(in);
+    return;
   }
   // Launch: the clutch follows the engine speed, so the engine can neither stall nor race.
   const Scalar launch = c_.launch_capacity_per_rpm * (engine_rpm - c_.launch_engage_rpm);

@@ -38,7 +38,7 @@ ConfigurationError validate(const PlantConfiguration& configuration) {
   if (!positive(v.mass_kg) || !positive(v.wheel_radius_m) || !non_negative(v.wheel_inertia_kg_m2) ||
       v.wheel_count < 0 || !positive(v.final_drive_ratio) || !non_negative(v.coastdown_f0_n) ||
       !non_negative(v.coastdown_f2_n_s2_m2) || !positive(v.rolling_resistance_fade_m_s) ||
-      !std::isfinite(configuration.slope)) {
+      !non_negative(v.brake_force_per_bar_n) || !std::isfinite(configuration.slope)) {
     return ConfigurationError::bad_vehicle;
   }
   if (!positive(d.J_1_kg_m2) || !positive(d.J_p_kg_m2) || !non_negative(d.J_f_kg_m2) ||

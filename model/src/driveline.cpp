@@ -144,7 +144,7 @@ Driveline::Derivative Driveline::derivative(const Eigen::Vector3d& w, double T_e
   Derivative d;
   d.w_f_rad_s = q.flywheel_speed_rad_s(w(0), w(2));
   d.L_f_nm = q.spin_loss_nm(d.w_f_rad_s);
-  d.T_l_nm = road_load_.torque_nm(w(2));
+  d.T_l_nm = road_load_.torque_nm(w(2), brake_force_n_);
   const double ratio = constrained_ratio();
   const TopologyCache& topology = topology_for(ratio, f.clutch_locked);
   if (ratio > 0.0) {
@@ -291,6 +291,7 @@ void Driveline::project_onto_constraints(double* loss_j) {
 }
 
 void Driveline::step(const DrivelineLoads& loads, double dt_s) {
+  brake_force_n_ = std::max(loads.brake_force_n, 0.0);
   update_clutch_state(loads.T_e_nm, loads.clutch_capacity_nm);
   const double w_l_start = speeds_.w_l_rad_s;
   double remaining_s = dt_s;

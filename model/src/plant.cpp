@@ -1,5 +1,7 @@
 #include "flyshift/model/plant.hpp"
 
+#include <algorithm>
+
 #include "flyshift/model/units.hpp"
 
 namespace flyshift::model {
@@ -57,7 +59,10 @@ const PlantOutput& Plant::step(const PlantInputs& inputs) {
                            gear_ratio(gear_.synchronising_gear()));
   clutch_.step(inputs.clutch_capacity_command_nm);
   engine_.step(driveline_.speeds().w_e_rad_s, inputs.tvo, inputs.intervention);
-  driveline_.step({engine_.state().torque_nm, clutch_.capacity_nm()}, configuration_.step_s);
+  driveline_.step(
+      {engine_.state().torque_nm, clutch_.capacity_nm(),
+       configuration_.vehicle.brake_force_per_bar_n * std::max(inputs.brake_pressure_bar, 0.0)},
+      configuration_.step_s);
   ++step_count_;
   publish();
   return output_;

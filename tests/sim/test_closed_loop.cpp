@@ -4,6 +4,7 @@
 // the observer's accuracy), never tuned numbers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -90,6 +91,55 @@ TEST(ClosedLoop, DownshiftOnTheSlopeFatHasNoTorqueGapBaselineHasOne) {
   EXPECT_GT(a.torque_gap_depth_pct, 90.0);
   EXPECT_GT(a.torque_gap_length_s, 0.1);
   EXPECT_LT(fat.observer.max_grade_error_pct_points, 0.5);
+}
+
+TEST(ClosedLoop, TipInShiftsDownAndBackOutShiftsUp) {
+  const ClosedLoopResult tip = run(load("tipin.toml"), false);
+  expect_safe(tip);
+  ASSERT_FALSE(tip.summary.shifts.empty());
+  EXPECT_EQ(tip.summary.shifts[0].from_gear, 4);
+  EXPECT_EQ(tip.summary.shifts[0].to_gear, 3);
+  EXPECT_GT(tip.summary.shifts[0].start_s, 2.0);  // after the tip-in, not before
+  const ClosedLoopResult back = run(load("backout.toml"), false);
+  expect_safe(back);
+  ASSERT_FALSE(back.summary.shifts.empty());
+  EXPECT_EQ(back.summary.shifts[0].from_gear, 2);
+  EXPECT_EQ(back.summary.shifts[0].to_gear, 3);
+  EXPECT_GT(back.summary.shifts[0].start_s, 1.5);
+}
+
+TEST(ClosedLoop, KickdownShiftsDownAtOnce) {
+  const ClosedLoopResult r = run(load("kickdown.toml"), false);
+  expect_safe(r);
+  ASSERT_GE(r.summary.shifts.size(), 2U);
+  // Down twice within about a second of the kickdown at 2.2 s (IV -> III -> II).
+  EXPECT_EQ(r.summary.shifts[0].to_gear, 3);
+  EXPECT_EQ(r.summary.shifts[1].to_gear, 2);
+  EXPECT_LT(r.summary.shifts[1].start_s, 3.5);
+}
+
+TEST(ClosedLoopStopAndGo, StopsOnTheBrakeAndLaunchesAgain) {
+  scenario::Scenario s = load("stop_and_go.toml");
+  double min_kmh_while_braked = 1e9;
+  double max_kmh_after_relaunch = 0.0;
+  bool stalled = false;
+  ClosedLoopHooks hooks;
+  hooks.sink = [&](const StepView& view) {
+    const double t_s = static_cast<double>(view.now_ns) * 1e-9;
+    const double v_kmh = view.output.truth.v_m_s * 3.6;
+    if (t_s > 17.0 && t_s < 19.0) min_kmh_while_braked = std::min(min_kmh_while_braked, v_kmh);
+    if (t_s > 20.0) max_kmh_after_relaunch = std::max(max_kmh_after_relaunch, v_kmh);
+    stalled = stalled || view.output.truth.engine_stalled;
+  };
+  for (const bool baseline : {false, true}) {
+    min_kmh_while_braked = 1e9;
+    max_kmh_after_relaunch = 0.0;
+    const ClosedLoopResult r = run(s, baseline, hooks);
+    expect_safe(r);
+    EXPECT_LT(min_kmh_while_braked, 0.5) << (baseline ? "baseline" : "fat");
+    EXPECT_GT(max_kmh_after_relaunch, 20.0) << (baseline ? "baseline" : "fat");
+    EXPECT_FALSE(stalled) << (baseline ? "baseline" : "fat");
+  }
 }
 
 // Lockstep SIL is deterministic: the same scenario gives the same TCU frames bit for bit.

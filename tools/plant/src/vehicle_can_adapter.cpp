@@ -261,6 +261,7 @@ model::PlantInputs VehicleCanAdapter::plant_inputs(std::int64_t now_ns,
   inputs.clutch_capacity_command_nm = clutch_command_nm(now_ns);
   inputs.gear_command = gear_command(now_ns);
   inputs.intervention = intervention(now_ns);
+  inputs.brake_pressure_bar = driver.brake_pressure_bar > 0.0 ? driver.brake_pressure_bar : 0.0;
   return inputs;
 }
 

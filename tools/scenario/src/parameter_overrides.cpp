@@ -22,6 +22,7 @@ constexpr std::array kParameters = {
   Named{"vehicle.wheel_inertia_kg_m2", [](model::PlantConfiguration& c) -> double& { return c.vehicle.wheel_inertia_kg_m2; }},
   Named{"vehicle.final_drive_ratio", [](model::PlantConfiguration& c) -> double& { return c.vehicle.final_drive_ratio; }},
   Named{"vehicle.coastdown_f0_n", [](model::PlantConfiguration& c) -> double& { return c.vehicle.coastdown_f0_n; }},
+  Named{"vehicle.brake_force_per_bar_n", [](model::PlantConfiguration& c) -> double& { return c.vehicle.brake_force_per_bar_n; }},
   Named{"vehicle.coastdown_f2_n_s2_m2", [](model::PlantConfiguration& c) -> double& { return c.vehicle.coastdown_f2_n_s2_m2; }},
   Named{"driveline.i1", [](model::PlantConfiguration& c) -> double& { return c.driveline.planetary.i1; }},
   Named{"driveline.i2", [](model::PlantConfiguration& c) -> double& { return c.driveline.planetary.i2; }},

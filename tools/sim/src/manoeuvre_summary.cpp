@@ -85,7 +85,9 @@ void SummaryRecorder::observe(const model::PlantOutput& output, const model::Pla
         current_.to_gear = truth.mechanical_gear;
         current_.end_s = truth.t_s;
         current_.clutch_energy_j = truth.energy.clutch_loss_j - window_clutch_start_j_;
-        if (current_.output_torque_before_nm > 0.0) {
+        // Relative to the drive before the shift; below 20 N m (coasting, braking) there was
+        // no drive to lose and the depth stays 0.
+        if (current_.output_torque_before_nm > 20.0) {
           current_.torque_gap_depth_pct =
               100.0 *
               std::max(0.0, current_.output_torque_before_nm - current_.min_output_torque_nm) /

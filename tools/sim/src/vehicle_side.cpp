@@ -48,8 +48,11 @@ plant::DriverControls driver_at(const scenario::Scenario& scenario, double t_s) 
 namespace {
 model::InitialCondition initial_condition(const scenario::Scenario& scenario,
                                           const model::PlantConfiguration& configuration) {
+  // Moving in gear: the clutch starts locked. At a standstill it starts open, the engine
+  // idling, as a car waiting in Drive.
+  const bool moving_in_gear = scenario.gear0 != 0 && scenario.v0_kmh >= 1.0;
   return {scenario.v0_kmh, scenario.gear0, driver_at(scenario, 0.0).tvo,
-          scenario.gear0 != 0 ? configuration.clutch.max_capacity_nm : 0.0};
+          moving_in_gear ? configuration.clutch.max_capacity_nm : 0.0};
 }
 plant::VehicleCanOptions adapter_options(const model::PlantConfiguration& configuration) {
   plant::VehicleCanOptions options{};

@@ -65,8 +65,8 @@ struct Calibration {
                                from_double<Scalar>(1.0)};
   // Up-shift speed (km/h) from gear g to g+1, against pedal; row g-1.
   std::array<PedalTable, kGearCount - 1> upshift_kmh{{
-      {from_double<Scalar>(15.0), from_double<Scalar>(20.0), from_double<Scalar>(28.0),
-       from_double<Scalar>(35.0), from_double<Scalar>(40.0)},
+      {from_double<Scalar>(20.0), from_double<Scalar>(24.0), from_double<Scalar>(32.0),
+       from_double<Scalar>(38.0), from_double<Scalar>(44.0)},
       {from_double<Scalar>(28.0), from_double<Scalar>(35.0), from_double<Scalar>(48.0),
        from_double<Scalar>(62.0), from_double<Scalar>(70.0)},
       {from_double<Scalar>(42.0), from_double<Scalar>(52.0), from_double<Scalar>(72.0),
@@ -75,14 +75,16 @@ struct Calibration {
        from_double<Scalar>(130.0), from_double<Scalar>(150.0)},
   }};
   // Down-shift speed (km/h) from gear g+1 to g, against pedal; row g-1. Below upshift_kmh.
+  // Their lowest (closed-pedal) values keep the engine above about 1000 rpm in the upper
+  // gear (gear 2 at 14 km/h: 1020 rpm; 3 at 24: 1040; 4 at 32: 990; 5 at 46: 1000).
   std::array<PedalTable, kGearCount - 1> downshift_kmh{{
-      {from_double<Scalar>(8.0), from_double<Scalar>(10.0), from_double<Scalar>(14.0),
-       from_double<Scalar>(20.0), from_double<Scalar>(28.0)},
-      {from_double<Scalar>(20.0), from_double<Scalar>(24.0), from_double<Scalar>(32.0),
+      {from_double<Scalar>(14.0), from_double<Scalar>(16.0), from_double<Scalar>(20.0),
+       from_double<Scalar>(24.0), from_double<Scalar>(28.0)},
+      {from_double<Scalar>(24.0), from_double<Scalar>(26.0), from_double<Scalar>(32.0),
        from_double<Scalar>(45.0), from_double<Scalar>(55.0)},
       {from_double<Scalar>(32.0), from_double<Scalar>(38.0), from_double<Scalar>(50.0),
        from_double<Scalar>(70.0), from_double<Scalar>(85.0)},
-      {from_double<Scalar>(42.0), from_double<Scalar>(50.0), from_double<Scalar>(68.0),
+      {from_double<Scalar>(46.0), from_double<Scalar>(50.0), from_double<Scalar>(68.0),
        from_double<Scalar>(95.0), from_double<Scalar>(115.0)},
   }};
   Scalar min_hysteresis_kmh = from_double<Scalar>(3.0);

@@ -27,6 +27,10 @@ struct VehicleParameters {
   // Below this speed the rolling resistance F_0 fades linearly to zero, so that a car at
   // rest is not pushed backwards by it; static tyre friction is not modelled.
   double rolling_resistance_fade_m_s = 0.05;
+  // Service brakes (not in the paper): force at the wheels per bar of brake pressure; 100 N/bar
+  // gives 0.8 g at about 95 bar for the 1200-kg car. Fades in near standstill like the
+  // rolling resistance.
+  double brake_force_per_bar_n = 100.0;
 };
 
 // Planetary gear set geometry (eqs. 2-7): the source of truth for alpha_p, alpha_s, i_star.

@@ -38,6 +38,7 @@ struct DrivelineSpeeds {
 struct DrivelineLoads {
   double T_e_nm = 0.0;
   double clutch_capacity_nm = 0.0;
+  double brake_force_n = 0.0;  // service brakes, at the wheels (opposes the motion)
 };
 
 // Energy bookkeeping since reset, in joules.
@@ -117,7 +118,7 @@ class Driveline {
   [[nodiscard]] double clutch_torque_nm() const { return last_clutch_torque_nm_; }
   // Road-load torque at the end of the last step.
   [[nodiscard]] double road_load_torque_nm() const {
-    return road_load_.torque_nm(speeds_.w_l_rad_s);
+    return road_load_.torque_nm(speeds_.w_l_rad_s, brake_force_n_);
   }
   // Secondary-shaft acceleration over the last step.
   [[nodiscard]] double w_l_dot_rad_s2() const { return last_w_l_dot_; }
@@ -171,6 +172,7 @@ class Driveline {
 
   DrivelineEquations equations_;
   RoadLoad road_load_;
+  double brake_force_n_ = 0.0;  // held over the step, like the other loads
   double open_threshold_nm_ = 0.0;
   double synchroniser_torque_nm_ = 0.0;
   Eigen::Matrix3d mass_matrix_ = Eigen::Matrix3d::Zero();  // in (w_e, w_p, w_l)

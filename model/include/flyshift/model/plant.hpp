@@ -18,6 +18,7 @@ struct PlantInputs {
   double clutch_capacity_command_nm = 0.0;  // to the clutch actuator
   int gear_command = 0;                     // 0 neutral, 1..5
   TorqueIntervention intervention{};        // from the TCU to the ECU
+  double brake_pressure_bar = 0.0;          // the driver's service brakes
 };
 
 // What the ECU, the actuators and the speed sensors report. Ideal sensors for now; the

@@ -15,7 +15,8 @@ class RoadLoad {
   }
   // Eq. 1: T_l = [F_0 + F_2 V^2 + m g sin(arctan delta)] R / tau_f, with rolling and air
   // resistance opposing the motion in either direction.
-  [[nodiscard]] double torque_nm(double w_l_rad_s) const;
+  // Service brakes add `brake_force_n`, opposing the motion with the same fade.
+  [[nodiscard]] double torque_nm(double w_l_rad_s, double brake_force_n = 0.0) const;
   [[nodiscard]] double grade_torque_nm() const { return grade_force_n_ * metres_per_rad_; }
 
  private:
