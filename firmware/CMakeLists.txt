@@ -22,3 +22,4 @@ target_link_libraries(flyshift_firmware
   # The library itself is built as firmware; its users (host tools, tests) keep their flags.
   PRIVATE flyshift::firmware_flags flyshift::warnings)
 add_library(flyshift::firmware ALIAS flyshift_firmware)
+add_subdirectory(targets/linux)  # flyshift-tcu on SocketCAN (Linux builds only)

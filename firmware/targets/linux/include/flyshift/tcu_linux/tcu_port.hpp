@@ -1,0 +1,131 @@
+// The TCU on a bus, one step at a time: what the Linux target's two loops share.
+//
+//   TcuPort           steps firmware::Tcu<double> with the frames it is given, stamped with
+//                     the step's time, and sends the frames the step returns, in order.
+//   RealtimeStepper   one real-time step: every frame pending on the bus, then TcuPort.
+//   LockstepSession   the HIL lockstep protocol (can_dbc/flyshift_hil.dbc): vehicle frames
+//                     are collected until HIL_Tick(k); then one step at
+//                     now = k * HilStepPeriod_us, its frames, then HIL_TickAck(k).
+//
+// The frames of the HIL contract (tick, ack, scenario control and status) and error frames
+// never reach the controller: in SIL it sees vehicle frames only, and HIL must give the same
+// frames. Every frame handed to Tcu::step carries the step's time as its timestamp: the
+// kernel stamps with CLOCK_REALTIME, the loop's clock is CLOCK_MONOTONIC (or simulated time
+// in lockstep), and the firmware ignores frames stamped in its future.
+//
+// Nothing here allocates: the buffers are members, sized at compile time (place the objects
+// in static storage or allocate them at start-up).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "flyshift/firmware/tcu.hpp"
+#include "flyshift/hal/can_bus.hpp"
+#include "flyshift/hal/can_frame.hpp"
+
+namespace flyshift::tcu_linux {
+
+// Frames one step takes from the bus (a 1-ms step on a 500 kbit/s bus sees at most ~5).
+inline constexpr std::size_t kRxFramesPerStep = 256;
+
+struct BusStats {
+  std::uint64_t frames_received = 0;  // frames handed to the controller
+  std::uint64_t frames_sent = 0;      // frames the bus accepted
+  std::uint64_t send_failures = 0;    // frames the bus refused (queue full, link down)
+  std::uint64_t receive_errors = 0;   // receive() failures (e.g. the link went down)
+  std::uint64_t error_frames = 0;     // CAN error frames seen (not given to the controller)
+  std::uint64_t hil_frames = 0;       // frames of the HIL contract (ticks included)
+  std::uint64_t rx_buffer_full = 0;   // real time: steps that left frames for the next one;
+                                      // lockstep: frames dropped, more than one step holds
+};
+
+// Receives a step's diagnostics (the event log, tests).
+class StepObserver {
+ public:
+  StepObserver() = default;
+  StepObserver(const StepObserver&) = delete;
+  StepObserver& operator=(const StepObserver&) = delete;
+  StepObserver(StepObserver&&) = delete;
+  StepObserver& operator=(StepObserver&&) = delete;
+  virtual ~StepObserver() = default;
+  virtual void after_step(std::int64_t now_ns, const firmware::TcuDiagnostics<double>& diagnostics,
+                          std::span<const hal::CanFrame> sent) = 0;
+};
+
+// True for an identifier of can_dbc/flyshift_hil.dbc.
+[[nodiscard]] bool is_hil_frame(const hal::CanFrame& frame);
+
+class TcuPort {
+ public:
+  TcuPort(firmware::Tcu<double>& tcu, hal::CanBus& bus, StepObserver* observer = nullptr)
+      : tcu_(tcu), bus_(bus), observer_(observer) {}
+
+  // Stamps `received` with `now_ns`, steps the TCU, sends its frames in order. Returns the
+  // frames the step produced (sent or not).
+  std::span<const hal::CanFrame> step(std::int64_t now_ns, std::span<hal::CanFrame> received);
+  // Sends one frame of our own (the tick acknowledgement), counted like the TCU's.
+  void send(const hal::CanFrame& frame);
+
+  [[nodiscard]] const BusStats& stats() const { return stats_; }
+  [[nodiscard]] BusStats& stats() { return stats_; }
+  [[nodiscard]] firmware::Tcu<double>& tcu() { return tcu_; }
+  [[nodiscard]] hal::CanBus& bus() { return bus_; }
+
+ private:
+  firmware::Tcu<double>& tcu_;
+  hal::CanBus& bus_;
+  StepObserver* observer_;
+  std::array<hal::CanFrame, firmware::kMaxTxFramesPerStep> to_send_{};
+  BusStats stats_{};
+};
+
+class RealtimeStepper {
+ public:
+  explicit RealtimeStepper(TcuPort& port) : port_(port) {}
+  // Takes every frame pending on the bus (up to kRxFramesPerStep; the rest stay queued for
+  // the next step) and runs one step at `now_ns`.
+  void step(std::int64_t now_ns);
+
+ private:
+  TcuPort& port_;
+  std::array<hal::CanFrame, kRxFramesPerStep> received_{};
+};
+
+struct LockstepCounters {
+  std::uint64_t ticks = 0;            // steps run
+  std::uint64_t tick_gaps = 0;        // ticks whose counter was not the last one + 1
+  std::uint64_t malformed_ticks = 0;  // HIL_Tick frames of the wrong length or format
+  std::uint32_t first_tick = 0;
+  std::uint32_t last_tick = 0;
+  std::uint16_t period_us = 0;       // of the last tick
+  std::uint64_t period_changes = 0;  // ticks whose period differed from the one before
+};
+
+class LockstepSession {
+ public:
+  explicit LockstepSession(TcuPort& port) : port_(port) {}
+
+  // Reads every frame pending on the bus, in order; runs a step for each HIL_Tick among
+  // them. Returns the number of steps run.
+  std::size_t service();
+
+  [[nodiscard]] bool seen_tick() const { return counters_.ticks > 0; }
+  [[nodiscard]] std::int64_t last_step_ns() const { return last_step_ns_; }
+  [[nodiscard]] const LockstepCounters& counters() const { return counters_; }
+  [[nodiscard]] std::size_t pending() const { return pending_count_; }
+
+ private:
+  // One step for a tick; false (and no step) for a frame that is not a readable tick.
+  bool tick(const hal::CanFrame& frame);
+
+  TcuPort& port_;
+  std::array<hal::CanFrame, kRxFramesPerStep> pending_{};
+  std::size_t pending_count_ = 0;
+  std::int64_t last_step_ns_ = 0;
+  LockstepCounters counters_{};
+};
+
+}  // namespace flyshift::tcu_linux

@@ -1,0 +1,87 @@
+#include "flyshift/tcu_linux/status.hpp"
+
+namespace flyshift::tcu_linux {
+
+const char* shift_phase_name(firmware::ShiftPhase phase) {
+  switch (phase) {
+    case firmware::ShiftPhase::drive:
+      return "Drive";
+    case firmware::ShiftPhase::clutch_release:
+      return "ClutchRelease";
+    case firmware::ShiftPhase::neutral:
+      return "Neutral";
+    case firmware::ShiftPhase::gear_engage:
+      return "GearEngage";
+    case firmware::ShiftPhase::ratio_change:
+      return "RatioChange";
+    case firmware::ShiftPhase::clutch_engage:
+      return "ClutchEngage";
+    case firmware::ShiftPhase::torque_restore:
+      return "TorqueRestore";
+    case firmware::ShiftPhase::abort:
+      return "Abort";
+  }
+  return "?";
+}
+
+const char* fault_code_name(std::uint16_t code) {
+  struct Entry {
+    std::uint16_t code;
+    const char* name;
+  };
+  static constexpr std::array<Entry, 18> kNames{{
+      {0, "None"},
+      {257, "EcuMessageLost"},
+      {258, "EcuE2E"},
+      {513, "ClutchMessageLost"},
+      {514, "ClutchE2E"},
+      {515, "ClutchActuatorFault"},
+      {769, "GearMessageLost"},
+      {770, "GearE2E"},
+      {771, "GearActuatorFault"},
+      {772, "GearEngageTimeout"},
+      {1025, "PrimarySpeedLost"},
+      {1026, "OutputSpeedLost"},
+      {1027, "FlywheelSpeedLost"},
+      {1028, "SpeedPlausibility"},
+      {1281, "DriverControlsLost"},
+      {1537, "ShiftTimeout"},
+      {1538, "CalibrationInvalid"},
+      {1539, "ObserverDivergence"},
+  }};
+  for (const Entry& entry : kNames) {
+    if (entry.code == code) return entry.name;
+  }
+  return "Unknown";
+}
+
+void format_status(const firmware::TcuDiagnostics<double>& d, StatusText& text) {
+  const int written =
+      std::snprintf(text.data(), text.size(), "mode %s, gear %d, phase %s, faults %u",
+                    firmware::operating_mode_name(d.mode), d.signals.engaged_gear,
+                    shift_phase_name(d.sequencer.phase), static_cast<unsigned>(d.faults.count));
+  if (d.faults.count > 0 && written > 0 && static_cast<std::size_t>(written) < text.size()) {
+    std::snprintf(text.data() + written, text.size() - static_cast<std::size_t>(written),
+                  " (first: %s %u)", fault_code_name(d.faults.active_code),
+                  static_cast<unsigned>(d.faults.active_code));
+  }
+}
+
+void EventLog::after_step(std::int64_t now_ns, const firmware::TcuDiagnostics<double>& d,
+                          std::span<const hal::CanFrame> /*sent*/) {
+  const bool changed = first_ || d.mode != mode_ || d.faults.active_code != fault_code_ ||
+                       d.signals.engaged_gear != gear_;
+  if (first_) origin_ns_ = relative_time_ ? now_ns : 0;
+  first_ = false;
+  mode_ = d.mode;
+  fault_code_ = d.faults.active_code;
+  gear_ = d.signals.engaged_gear;
+  if (!changed || !enabled_) return;
+  StatusText status{};
+  format_status(d, status);
+  std::fprintf(out_, "flyshift-tcu: t=%.3f s: %s\n",
+               static_cast<double>(now_ns - origin_ns_) * 1e-9, status.data());
+  std::fflush(out_);
+}
+
+}  // namespace flyshift::tcu_linux

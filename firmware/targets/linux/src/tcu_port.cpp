@@ -1,0 +1,126 @@
+#include "flyshift/tcu_linux/tcu_port.hpp"
+
+#include <algorithm>
+
+#include "flyshift/can/flyshift_hil.hpp"
+
+namespace flyshift::tcu_linux {
+
+namespace hil = can::hil;
+
+bool is_hil_frame(const hal::CanFrame& frame) {
+  if (frame.is_error()) return false;
+  return std::ranges::any_of(hil::kMessages, [&frame](const can::MessageInfo& message) {
+    return message.frame_id == frame.id && message.is_extended == frame.is_extended();
+  });
+}
+
+std::span<const hal::CanFrame> TcuPort::step(std::int64_t now_ns,
+                                             std::span<hal::CanFrame> received) {
+  for (hal::CanFrame& frame : received)
+    frame.timestamp_ns = now_ns;
+  const std::size_t count = tcu_.step(now_ns, received, to_send_);
+  const std::span<const hal::CanFrame> sent(to_send_.data(), count);
+  for (const hal::CanFrame& frame : sent)
+    send(frame);
+  stats_.frames_received += received.size();
+  if (observer_ != nullptr) observer_->after_step(now_ns, tcu_.diagnostics(), sent);
+  return sent;
+}
+
+void TcuPort::send(const hal::CanFrame& frame) {
+  if (bus_.send(frame) == hal::SendStatus::kSent) {
+    ++stats_.frames_sent;
+  } else {
+    ++stats_.send_failures;
+  }
+}
+
+void RealtimeStepper::step(std::int64_t now_ns) {
+  std::size_t count = 0;
+  hal::CanFrame frame{};
+  BusStats& stats = port_.stats();
+  while (count < received_.size()) {
+    const hal::ReceiveStatus status = port_.bus().receive(frame);
+    if (status == hal::ReceiveStatus::kEmpty) break;
+    if (status == hal::ReceiveStatus::kIoError) {
+      ++stats.receive_errors;
+      break;
+    }
+    if (frame.is_error()) {
+      ++stats.error_frames;
+    } else if (is_hil_frame(frame)) {
+      ++stats.hil_frames;
+    } else {
+      received_[count++] = frame;
+    }
+  }
+  if (count == received_.size()) ++stats.rx_buffer_full;
+  static_cast<void>(port_.step(now_ns, std::span<hal::CanFrame>(received_.data(), count)));
+}
+
+std::size_t LockstepSession::service() {
+  std::size_t steps = 0;
+  hal::CanFrame frame{};
+  BusStats& stats = port_.stats();
+  for (;;) {
+    const hal::ReceiveStatus status = port_.bus().receive(frame);
+    if (status == hal::ReceiveStatus::kEmpty) break;
+    if (status == hal::ReceiveStatus::kIoError) {
+      ++stats.receive_errors;
+      break;
+    }
+    if (frame.is_error()) {
+      ++stats.error_frames;
+      continue;
+    }
+    if (is_hil_frame(frame)) {
+      ++stats.hil_frames;
+      if (frame.id == hil::HIL_Tick::kFrameId && tick(frame)) ++steps;
+      continue;
+    }
+    if (pending_count_ == pending_.size()) {
+      ++stats.rx_buffer_full;
+      continue;
+    }
+    pending_[pending_count_++] = frame;
+  }
+  return steps;
+}
+
+bool LockstepSession::tick(const hal::CanFrame& frame) {
+  hil::HIL_Tick::Physical<double> tick{};
+  if (frame.is_fd() || frame.is_rtr() ||
+      !hil::HIL_Tick::unpack(frame.payload(), tick).frame_done()) {
+    // Its counter is unknown, so no acknowledgement could name it: counted, no step.
+    ++counters_.malformed_ticks;
+    return false;
+  }
+  if (counters_.ticks > 0) {
+    if (tick.HilStepCounter != counters_.last_tick + 1U) ++counters_.tick_gaps;
+    if (tick.HilStepPeriod_us != counters_.period_us) ++counters_.period_changes;
+  } else {
+    counters_.first_tick = tick.HilStepCounter;
+  }
+  counters_.last_tick = tick.HilStepCounter;
+  counters_.period_us = tick.HilStepPeriod_us;
+  ++counters_.ticks;
+
+  last_step_ns_ = static_cast<std::int64_t>(tick.HilStepCounter) *
+                  static_cast<std::int64_t>(tick.HilStepPeriod_us) * 1000;
+  static_cast<void>(
+      port_.step(last_step_ns_, std::span<hal::CanFrame>(pending_.data(), pending_count_)));
+  pending_count_ = 0;
+
+  hil::HIL_TickAck::Physical<double> ack{};
+  ack.HilStepCounterEcho = tick.HilStepCounter;
+  hal::CanFrame out{};
+  out.id = hil::HIL_TickAck::kFrameId;
+  out.length = static_cast<std::uint8_t>(hil::HIL_TickAck::kLengthBytes);
+  out.timestamp_ns = last_step_ns_;
+  static_cast<void>(hil::HIL_TickAck::pack(ack, out.payload()));
+  port_.send(out);
+  return true;
+}
+
+}  // namespace flyshift::tcu_linux
