@@ -22,6 +22,7 @@ add_dependencies(flyshift_test_shapes flyshift_test_shapes_generate)
 
 add_executable(flyshift-test-dbc
   test_bus_load.cpp
+  test_contract.cpp
   test_fixed_point_scalar.cpp
   test_frame_decoder.cpp
   test_corpus.cpp
