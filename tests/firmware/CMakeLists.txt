@@ -18,3 +18,9 @@ gtest_discover_tests(flyshift-test-fixed-point TEST_PREFIX "firmware.")
 # The labels as a directory property: gtest_discover_tests(PROPERTIES LABELS "a;b") would
 # split the list and keep only "a".
 set_property(DIRECTORY PROPERTY LABELS unit firmware)
+
+# The controller's own units: calibration validation (and the safe state it forces), receive
+# supervision, the safety monitor's reaction table.
+add_executable(flyshift-test-firmware test_calibration.cpp test_rx_supervision.cpp)
+target_link_libraries(flyshift-test-firmware PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
+gtest_discover_tests(flyshift-test-firmware TEST_PREFIX "firmware.")
