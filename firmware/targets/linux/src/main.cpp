@@ -126,8 +126,14 @@ void print_common(const tcu_linux::TcuPort& port, firmware::Tcu<double>& tcu,
   }
   std::printf("\n");
   const firmware::TcuDiagnostics<double>& d = tcu.diagnostics();
-  std::printf("  firmware              : %llu steps, %u timing faults, %u foreign frames\n",
-              static_cast<unsigned long long>(d.steps), d.timing_faults, d.foreign_frames);
+  std::uint64_t from_the_future = 0;
+  for (const firmware::RxCounters& counters : d.rx)
+    from_the_future += counters.from_the_future;
+  std::printf(
+      "  firmware              : %llu steps, %u timing faults, %u foreign frames, %llu frames "
+      "stamped in its future\n",
+      static_cast<unsigned long long>(d.steps), d.timing_faults, d.foreign_frames,
+      static_cast<unsigned long long>(from_the_future));
   std::printf("  heap allocations      : %llu while stepping\n",
               static_cast<unsigned long long>(allocations));
   tcu_linux::StatusText status{};
