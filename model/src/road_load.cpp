@@ -10,6 +10,10 @@ RoadLoad::RoadLoad(const VehicleParameters& vehicle, double slope)
       metres_per_rad_(vehicle.wheel_radius_m / vehicle.final_drive_ratio),
       grade_force_n_(vehicle.mass_kg * kGravity_m_s2 * std::sin(std::atan(slope))) {}
 
+void RoadLoad::set_slope(double slope) {
+  grade_force_n_ = vehicle_.mass_kg * kGravity_m_s2 * std::sin(std::atan(slope));
+}
+
 double RoadLoad::torque_nm(double w_l_rad_s, double brake_force_n) const {
   const double speed_m_s = vehicle_speed_m_s(w_l_rad_s);
   const double rolling = (vehicle_.coastdown_f0_n + brake_force_n) *

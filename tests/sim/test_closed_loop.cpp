@@ -143,6 +143,15 @@ TEST(ClosedLoopStopAndGo, StopsOnTheBrakeAndLaunchesAgain) {
   }
 }
 
+// The grade estimate within 0.5 %-points from 2 s after each slope change, in a fixed gear.
+TEST(ClosedLoop, GradeEstimateFollowsSlopeStepsInAFixedGear) {
+  const ClosedLoopResult r = run(load("grade_steps.toml"), false);
+  expect_safe(r);
+  EXPECT_TRUE(r.summary.shifts.empty());        // one gear throughout
+  EXPECT_GT(r.observer.grade_samples, 15000U);  // judged over most of the 30 s
+  EXPECT_LT(r.observer.max_grade_error_pct_points, 0.5);
+}
+
 // Lockstep SIL is deterministic: the same scenario gives the same TCU frames bit for bit.
 TEST(ClosedLoop, TwoRunsSendTheSameFrames) {
   const auto digest = [](const scenario::Scenario& s) {

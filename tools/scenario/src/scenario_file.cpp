@@ -287,6 +287,23 @@ Result<Scenario> read_scenario(const toml::table& root, const std::string& file)
       scenario.driver_inputs.push_back(sample);
     }
   }
+  if (const toml::node* rows_node = top.node("road"); rows_node != nullptr) {
+    const toml::array* rows = rows_node->as_array();
+    if (rows == nullptr || !rows->is_array_of_tables()) {
+      return top.error_at(rows_node, "road", "expected [[road]] rows (t_s, slope)");
+    }
+    for (const toml::node& row : *rows) {
+      TableReader r(*row.as_table(), "road.", file);
+      Scenario::SlopeChange change;
+      FLYSHIFT_TRY(r.number("t_s", change.t_s, true, 0.0, 1e6));
+      FLYSHIFT_TRY(r.number("slope", change.slope, true, -1.0, 1.0));
+      FLYSHIFT_TRY(r.unknown_keys());
+      if (!scenario.slope_profile.empty() && !(change.t_s > scenario.slope_profile.back().t_s)) {
+        return r.error_at(r.node("t_s"), "t_s", "rows must be in increasing time");
+      }
+      scenario.slope_profile.push_back(change);
+    }
+  }
   if (const toml::node* parameters_node = top.node("parameters"); parameters_node != nullptr) {
     if (!parameters_node->is_table()) {
       return top.error_at(parameters_node, "parameters", "expected a table");

@@ -153,9 +153,17 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
           std::max(accuracy.max_flywheel_speed_error_pct,
                    100.0 * std::abs(diag.estimates.w_f_rad_s - truth.w_f_rad_s) / scale);
     }
-    if (t_s > grade_settle_s && truth.mechanical_gear != 0 && diag.estimates.valid &&
+    // Grade: judged from 2 s after the start and after every slope change (the issue's
+    // settling window), while locked in a gear and not shifting.
+    double last_change_s = 0.0;
+    for (const auto& change : scenario.slope_profile) {
+      if (change.t_s <= t_s) last_change_s = change.t_s;
+    }
+    if (t_s > last_change_s + grade_settle_s && t_s > grade_settle_s &&
+        truth.mechanical_gear != 0 && diag.estimates.valid &&
         truth.clutch_state == model::ClutchState::locked && !diag.sequencer.shift_in_progress) {
-      const double grade_pct = 100.0 * configuration.slope;
+      ++accuracy.grade_samples;
+      const double grade_pct = 100.0 * vehicle.slope_at(t_s);
       accuracy.max_grade_error_pct_points = std::max(
           accuracy.max_grade_error_pct_points, std::abs(diag.estimates.grade_pct - grade_pct));
     }

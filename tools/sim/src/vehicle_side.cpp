@@ -69,18 +69,18 @@ VehicleSide::VehicleSide(const scenario::Scenario& scenario,
       adapter_(adapter_options(configuration), initial_condition(scenario, configuration)),
       recorder_(OutputShaft{
           model::design_coefficients(configuration.driveline, configuration.vehicle).J_l,
-          configuration.vehicle.wheel_radius_m / configuration.vehicle.final_drive_ratio}) {
+          configuration.vehicle.wheel_radius_m / configuration.vehicle.final_drive_ratio}),
+      driver_(driver_at(scenario, 0.0)),
+      step_ns_(static_cast<std::int64_t>(std::llround(control_step_s * 1e9))),
+      substeps_(std::max(
+          1LL, static_cast<long long>(std::llround(control_step_s / configuration.step_s)))),
+      step_count_(static_cast<long long>(std::llround(scenario.t_end_s / control_step_s))) {
   const model::InitialCondition initial = initial_condition(scenario, configuration);
   plant_.reset(initial);
-  driver_ = driver_at(scenario, 0.0);
   inputs_.tvo = initial.tvo;
   inputs_.clutch_capacity_command_nm = initial.clutch_capacity_nm;
   inputs_.gear_command = initial.gear;
   recorder_.observe(plant_.output(), inputs_);
-  substeps_ =
-      std::max(1LL, static_cast<long long>(std::llround(control_step_s / configuration.step_s)));
-  step_ns_ = static_cast<std::int64_t>(std::llround(control_step_s * 1e9));
-  step_count_ = static_cast<long long>(std::llround(scenario.t_end_s / control_step_s));
 }
 
 void VehicleSide::transmit(std::int64_t now_ns, std::vector<hal::CanFrame>& out) {
@@ -92,8 +92,17 @@ void VehicleSide::receive(std::int64_t now_ns, const hal::CanFrame& frame) {
   adapter_.receive(now_ns, frame);
 }
 
+double VehicleSide::slope_at(double t_s) const {
+  double slope = scenario_.slope;
+  for (const scenario::Scenario::SlopeChange& change : scenario_.slope_profile) {
+    if (change.t_s <= t_s) slope = change.slope;
+  }
+  return slope;
+}
+
 bool VehicleSide::advance(std::int64_t now_ns) {
   inputs_ = adapter_.plant_inputs(now_ns, driver_);
+  plant_.set_slope(slope_at(static_cast<double>(now_ns) * 1e-9));
   for (long long s = 0; s < substeps_; ++s)
     recorder_.observe(plant_.step(inputs_), inputs_);
   return !(scenario_.stop_at_kmh &&

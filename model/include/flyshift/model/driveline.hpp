@@ -125,6 +125,8 @@ class Driveline {
   [[nodiscard]] const DrivelineEnergy& energy() const { return energy_; }
   [[nodiscard]] const DrivelineEquations& equations() const { return equations_; }
   [[nodiscard]] const RoadLoad& road_load() const { return road_load_; }
+  // The road's slope changes between steps (the loads are held within one).
+  void set_slope(double slope) { road_load_.set_slope(slope); }
 
  private:
   struct Frictions {

@@ -81,6 +81,8 @@ class Plant {
   [[nodiscard]] const PlantConfiguration& configuration() const { return configuration_; }
   [[nodiscard]] const Driveline& driveline() const { return driveline_; }
   [[nodiscard]] double gear_ratio(int gear) const;
+  // The road's slope (rise/run) from the next step on; configuration().slope is the first.
+  void set_slope(double slope) { driveline_.set_slope(slope); }
 
  private:
   void publish();

@@ -18,6 +18,8 @@ class RoadLoad {
   // Service brakes add `brake_force_n`, opposing the motion with the same fade.
   [[nodiscard]] double torque_nm(double w_l_rad_s, double brake_force_n = 0.0) const;
   [[nodiscard]] double grade_torque_nm() const { return grade_force_n_ * metres_per_rad_; }
+  // A new road slope (rise/run) from now on: a road profile, a scenario's slope change.
+  void set_slope(double slope);
 
  private:
   VehicleParameters vehicle_;

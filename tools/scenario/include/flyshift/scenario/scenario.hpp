@@ -101,6 +101,12 @@ struct Scenario {
   // Closed loop only.
   std::optional<TcuSettings> tcu;
   std::vector<DriverInputSample> driver_inputs;
+  // The road: from each row's time on, its slope (rise/run); before the first, `slope`.
+  struct SlopeChange {
+    double t_s = 0.0;
+    double slope = 0.0;
+  };
+  std::vector<SlopeChange> slope_profile;
 };
 
 // Reads and checks a scenario file: unknown or missing keys, wrong types and values out of

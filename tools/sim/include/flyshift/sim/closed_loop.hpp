@@ -32,6 +32,7 @@ namespace flyshift::sim {
 struct ObserverAccuracy {
   double max_flywheel_speed_error_pct = 0.0;         // |w_f^ - w_f| / max(|w_f|, 50 rad/s)
   double max_grade_error_pct_points = 0.0;           // after the settling window of a slope change
+  std::uint64_t grade_samples = 0;                   // steps the grade was judged in
   double max_slipping_clutch_error_pct = 0.0;        // |T_cl^ - T_cl| / capacity, while slipping
   double max_slipping_clutch_error_rated_pct = 0.0;  // the same over the rated capacity
   double p95_slipping_clutch_error_pct = 0.0;        // 95th percentile of the error over capacity

@@ -47,6 +47,8 @@ class VehicleSide {
   [[nodiscard]] const ManoeuvreSummary& summary() const { return recorder_.summary(); }
   [[nodiscard]] plant::VehicleCanAdapter& adapter() { return adapter_; }
   [[nodiscard]] const model::PlantConfiguration& configuration() const { return configuration_; }
+  // The road's slope (rise/run) at t: the scenario's slope, then its [[road]] profile.
+  [[nodiscard]] double slope_at(double t_s) const;
 
  private:
   const scenario::Scenario& scenario_;
