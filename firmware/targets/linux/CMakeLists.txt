@@ -31,3 +31,52 @@ target_link_libraries(flyshift-tcu PRIVATE flyshift::tcu_linux flyshift::hal_lin
 
 set(FLYSHIFT_TCU_DEFAULT_CALIBRATION ${CMAKE_CURRENT_SOURCE_DIR}/calibration/default.toml
     CACHE INTERNAL "the calibration file flyshift-tcu ships")
+
+# --- Deployment -------------------------------------------------------------------------
+# cmake --install (component tcu): the program, the default calibration and the systemd
+# template unit; the unit names the installed paths, so it is written at install time, when
+# the prefix is known (cmake --install --prefix, or CPack's /usr).
+set(FLYSHIFT_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+    "where flyshift-tcu@.service goes, relative to the install prefix")
+install(TARGETS flyshift-tcu RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tcu)
+install(FILES calibration/default.toml
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/flyshift/calibration COMPONENT tcu)
+set(flyshift_tcu_unit ${CMAKE_CURRENT_BINARY_DIR}/install/flyshift-tcu@.service)
+install(CODE "
+  set(FLYSHIFT_TCU_BINDIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}\")
+  set(FLYSHIFT_TCU_CALIBRATION_DIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/flyshift/calibration\")
+  configure_file(\"${CMAKE_CURRENT_SOURCE_DIR}/systemd/flyshift-tcu@.service.in\"
+                 \"${flyshift_tcu_unit}\" @ONLY)
+" COMPONENT tcu)
+install(FILES ${flyshift_tcu_unit} DESTINATION ${FLYSHIFT_SYSTEMD_UNIT_DIR} COMPONENT tcu)
+
+# cpack -G DEB (in the build directory): flyshift-tcu_<version>_<arch>.deb with the tcu
+# component under /usr, its shared-library dependencies (dpkg-shlibdeps, from dpkg-dev) and
+# iproute2 for the unit's `ip link`. Maintainer scripts reload systemd and stop the running
+# instances on removal.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME flyshift-tcu)
+set(CPACK_PACKAGE_VENDOR flyshift)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "TCU firmware for a flywheel-assisted AMT, as a Linux process on SocketCAN")
+set(CPACK_PACKAGE_DESCRIPTION "flyshift-tcu runs the transmission control unit of a flywheel-assisted
+automated manual transmission on a SocketCAN interface: in real time at
+1 kHz, or in lockstep with a plant simulator. With the default calibration
+and the systemd template unit flyshift-tcu@.service (instance: the CAN
+interface, e.g. flyshift-tcu@can0).")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_INSTALL_CMAKE_PROJECTS "${CMAKE_BINARY_DIR};${PROJECT_NAME};tcu;/")
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "flyshift maintainers <maintainers@flyshift.invalid>")
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS iproute2)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+    ${CMAKE_CURRENT_SOURCE_DIR}/packaging/postinst
+    ${CMAKE_CURRENT_SOURCE_DIR}/packaging/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/packaging/postrm)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+set(CPACK_STRIP_FILES ON)
+include(CPack)

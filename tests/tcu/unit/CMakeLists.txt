@@ -10,6 +10,15 @@ target_compile_definitions(flyshift-test-tcu PRIVATE
   FLYSHIFT_TCU_DEFAULT_CALIBRATION="${FLYSHIFT_TCU_DEFAULT_CALIBRATION}")
 gtest_discover_tests(flyshift-test-tcu TEST_PREFIX "tcu.")
 
+# The shipped calibration against the SIL runner's calibration of the same car.
+add_executable(flyshift-test-tcu-sil-calibration sil_calibration_test.cpp)
+target_link_libraries(flyshift-test-tcu-sil-calibration PRIVATE
+  flyshift::tcu_linux flyshift::sim_core flyshift::warnings GTest::gtest_main)
+target_compile_definitions(flyshift-test-tcu-sil-calibration PRIVATE
+  FLYSHIFT_TCU_DEFAULT_CALIBRATION="${FLYSHIFT_TCU_DEFAULT_CALIBRATION}"
+  FLYSHIFT_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/tools/sim/scenarios")
+gtest_discover_tests(flyshift-test-tcu-sil-calibration TEST_PREFIX "tcu.")
+
 # The program itself, fed bad input.
 add_executable(flyshift-test-tcu-cli cli_test.cpp)
 target_link_libraries(flyshift-test-tcu-cli PRIVATE flyshift::warnings GTest::gtest_main)

@@ -40,11 +40,17 @@ Calibration calibration_of(const std::string& text) {
   return std::get<tcu_linux::LoadedCalibration>(result).calibration;
 }
 
-// Every member of Calibration<double>, compared exactly. A new member makes the size check
-// fail: add it to the file format (calibration_file.cpp), default.toml and here.
+// Every member of Calibration<double>, compared exactly: the scalars of the parameter table
+// (which the file format follows by itself) and the rest by name. A member outside the
+// table makes the size check fail: add it to the file format (calibration_file.cpp),
+// default.toml and here.
 void expect_same(const Calibration& actual, const Calibration& expected) {
-  static_assert(sizeof(Calibration) == 920,
-                "Calibration changed: teach calibration_file.cpp, default.toml and this test");
+  constexpr std::size_t kOutsideTheTable = 520;  // bool, enums, int, arrays (and padding)
+  static_assert(
+      sizeof(Calibration) ==
+          kOutsideTheTable + sizeof(double) * firmware::kCalibrationParameters<double>.size(),
+      "Calibration has a member outside the parameter table that this test does not "
+      "know: teach calibration_file.cpp, default.toml and this test");
   for (const auto& p : firmware::kCalibrationParameters<double>) {
     EXPECT_EQ(actual.*p.member, expected.*p.member) << p.name;
   }
@@ -65,10 +71,24 @@ TEST(CalibrationFile, DefaultFileIsTheFirmwareDefaultCalibration) {
       tcu_linux::load_calibration_file(FLYSHIFT_TCU_DEFAULT_CALIBRATION);
   ASSERT_TRUE(std::holds_alternative<tcu_linux::LoadedCalibration>(result))
       << std::get<tcu_linux::CalibrationFileError>(result).message();
-  const auto& loaded = std::get<tcu_linux::LoadedCalibration>(result);
-  expect_same(loaded.calibration, Calibration{});
-  // It spells out every key, so that it documents the whole calibration.
-  EXPECT_EQ(loaded.keys_set, tcu_linux::calibration_keys().size());
+  expect_same(std::get<tcu_linux::LoadedCalibration>(result).calibration, Calibration{});
+}
+
+TEST(CalibrationFile, DefaultFileSpellsOutEveryKey) {
+  std::ifstream in(FLYSHIFT_TCU_DEFAULT_CALIBRATION);
+  std::set<std::string> present;
+  for (std::string line; std::getline(in, line);) {
+    const std::size_t start = line.find_first_not_of(' ');
+    const std::size_t equals = line.find(" =");
+    if (start != std::string::npos && line[start] != '#' && equals != std::string::npos)
+      present.insert(line.substr(start, equals - start));
+  }
+  std::string missing;
+  for (const std::string& key : tcu_linux::calibration_keys()) {
+    if (!present.contains(key)) missing += " " + key;
+  }
+  EXPECT_TRUE(missing.empty()) << "default.toml lacks (add each with its firmware default):"
+                               << missing;
 }
 
 TEST(CalibrationFile, KeysAreTheParameterTableAndTheStructuredMembersOnce) {
