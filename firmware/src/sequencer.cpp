@@ -169,6 +169,21 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
     enter_safe_state();
     return out_;
   }
+  if (c_.strategy == ShiftStrategy::comfort) {
+    // Comfort limits the rate of the engine request too: from the driver's torque into the
+    // intervention, between its set points, and back (the jerk an engine step would cause).
+    const bool was = out_.engine.mode != InterventionMode::none;
+    const bool wants = wanted_.mode != InterventionMode::none;
+    if (wants || was) {
+      const Scalar from = was ? out_.engine.torque_nm : in.T_driver_nm;
+      const Scalar to = wants ? wanted_.torque_nm : in.T_driver_nm;
+      const Scalar limited = ramp(from, to, c_.comfort_torque_rate_nm_s);
+      // Back at the driver's torque the intervention ends; until then it is held.
+      if (wants || abs_of(limited - in.T_driver_nm) > from_double<Scalar>(1.0)) {
+        wanted_ = {InterventionMode::set, limited, wanted_.fast_path};
+      }
+    }
+  }
   handshake_.update(wanted_, in.intervention_acknowledged, in.engine_available);
   out_.engine = handshake_.request();
   const int slip_gear = out_.shift_in_progress ? out_.to_gear : in.engaged_gear;

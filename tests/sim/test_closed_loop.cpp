@@ -152,6 +152,49 @@ TEST(ClosedLoop, GradeEstimateFollowsSlopeStepsInAFixedGear) {
   EXPECT_LT(r.observer.max_grade_error_pct_points, 0.5);
 }
 
+// The other strategies run the same manoeuvre to the end, safely.
+TEST(ClosedLoop, MinSlipAndComfortShiftUpSafely) {
+  for (const char* strategy : {"min_slip", "comfort"}) {
+    scenario::Scenario s = load("upshift.toml");
+    s.tcu->strategy = strategy;
+    const ClosedLoopResult r = run(s, false);
+    expect_safe(r);
+    ASSERT_GE(r.summary.shifts.size(), 2U) << strategy;
+    EXPECT_EQ(r.summary.shifts[0].to_gear, 2) << strategy;
+    EXPECT_EQ(r.summary.shifts[1].to_gear, 3) << strategy;
+    EXPECT_TRUE(r.summary.time_10_to_100_s().has_value()) << strategy;
+  }
+}
+
+// An ECU that never acknowledges: the handshake gives up within its deadline and the shifts
+// are made with the clutch alone, for the strategies that want the engine (min_slip's ratio
+// change, the baseline's torque cut).
+TEST(ClosedLoop, SilentEcuFallsBackToClutchOnlyShifts) {
+  for (const bool baseline : {false, true}) {
+    scenario::Scenario s = load("upshift.toml");
+    s.t_end_s = 16.0;
+    if (!baseline) s.tcu->strategy = "min_slip";
+    ClosedLoopHooks hooks;
+    hooks.before_step = [](std::int64_t now_ns, plant::VehicleCanAdapter& vehicle) {
+      if (now_ns != 0) return;
+      plant::VehicleFaults faults = vehicle.faults();
+      faults.ecu_ignores_torque_requests = true;
+      vehicle.set_faults(faults);
+    };
+    bool requested = false;
+    hooks.sink = [&](const StepView& view) {
+      requested =
+          requested || view.diagnostics.sequencer.engine.mode != firmware::InterventionMode::none;
+    };
+    const ClosedLoopResult r = run(s, baseline, hooks);
+    expect_safe(r);
+    EXPECT_TRUE(requested) << "the TCU did ask";  // and then gave up
+    ASSERT_GE(r.summary.shifts.size(), 2U) << (baseline ? "baseline" : "min_slip");
+    EXPECT_EQ(r.summary.shifts[1].to_gear, 3);
+    EXPECT_EQ(r.final_diagnostics.mode, firmware::OperatingMode::normal);
+  }
+}
+
 // Lockstep SIL is deterministic: the same scenario gives the same TCU frames bit for bit.
 TEST(ClosedLoop, TwoRunsSendTheSameFrames) {
   const auto digest = [](const scenario::Scenario& s) {

@@ -120,6 +120,7 @@ struct Calibration {
   Scalar engine_request_max_nm = from_double<Scalar>(180.0);
   Scalar comfort_engage_time_s = from_double<Scalar>(0.8);          // comfort: slower closing
   Scalar comfort_capacity_rate_nm_s = from_double<Scalar>(1000.0);  // comfort: jerk limit
+  Scalar comfort_torque_rate_nm_s = from_double<Scalar>(400.0);     // comfort: engine request rate
   // Launch and stall protection in Drive (a stop-and-go car): below the lock-up the clutch
   // follows the engine speed, capacity = launch_capacity_per_rpm (rpm - launch_engage_rpm);
   // a locked clutch opens when the engine falls to stall_protect_rpm.

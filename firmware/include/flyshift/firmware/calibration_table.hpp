@@ -73,6 +73,7 @@ inline constexpr std::array kCalibrationParameters = {
   P<Scalar>{"engine_request_max_nm", "N m", 10.0, 1000.0, "highest torque request", &Calibration<Scalar>::engine_request_max_nm},
   P<Scalar>{"comfort_engage_time_s", "s", 0.05, 5.0, "comfort: slip-to-zero duration", &Calibration<Scalar>::comfort_engage_time_s},
   P<Scalar>{"comfort_capacity_rate_nm_s", "N m/s", 50.0, 20000.0, "comfort: clutch command rate limit (jerk)", &Calibration<Scalar>::comfort_capacity_rate_nm_s},
+  P<Scalar>{"comfort_torque_rate_nm_s", "N m/s", 20.0, 20000.0, "comfort: engine request rate limit (jerk)", &Calibration<Scalar>::comfort_torque_rate_nm_s},
   P<Scalar>{"launch_engage_rpm", "rpm", 600.0, 3000.0, "launch: the clutch starts to bite here", &Calibration<Scalar>::launch_engage_rpm},
   P<Scalar>{"launch_capacity_per_rpm", "N m/rpm", 0.01, 5.0, "launch: capacity per rpm above the bite", &Calibration<Scalar>::launch_capacity_per_rpm},
   P<Scalar>{"stall_protect_rpm", "rpm", 400.0, 2000.0, "a locked clutch opens below this", &Calibration<Scalar>::stall_protect_rpm},
