@@ -195,6 +195,34 @@ TEST(ClosedLoop, SilentEcuFallsBackToClutchOnlyShifts) {
   }
 }
 
+TEST(ClosedLoop, ManualModeFollowsThePaddles) {
+  const ClosedLoopResult r = run(load("manual.toml"), false);
+  expect_safe(r);
+  ASSERT_EQ(r.summary.shifts.size(), 3U);
+  const int to[] = {3, 4, 3};
+  const double at_s[] = {3.0, 6.0, 10.0};
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(r.summary.shifts[k].to_gear, to[k]);
+    EXPECT_NEAR(r.summary.shifts[k].start_s, at_s[k], 0.1);  // at the paddle, not later
+  }
+}
+
+// Over-rev protection refuses a down paddle that would race the engine: III at 100 km/h is
+// 4300 rpm, II would be 6800 (limit 5800).
+TEST(ClosedLoop, ManualDownshiftThatWouldOverRevIsRefused) {
+  scenario::Scenario s = load("manual.toml");
+  s.v0_kmh = 100.0;
+  s.gear0 = 3;
+  s.t_end_s = 4.0;
+  s.driver_inputs = {{0.0, 0.3, "M", false, 0.0, false, false},
+                     {1.0, 0.3, "M", false, 0.0, false, true},
+                     {1.2, 0.3, "M", false, 0.0, false, false}};
+  const ClosedLoopResult r = run(s, false);
+  expect_safe(r);
+  EXPECT_TRUE(r.summary.shifts.empty());
+  EXPECT_EQ(r.summary.final_gear, 3);
+}
+
 // Lockstep SIL is deterministic: the same scenario gives the same TCU frames bit for bit.
 TEST(ClosedLoop, TwoRunsSendTheSameFrames) {
   const auto digest = [](const scenario::Scenario& s) {
