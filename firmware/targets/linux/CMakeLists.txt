@@ -51,9 +51,9 @@ install(CODE "
 install(FILES ${flyshift_tcu_unit} DESTINATION ${FLYSHIFT_SYSTEMD_UNIT_DIR} COMPONENT tcu)
 
 # cpack -G DEB (in the build directory): flyshift-tcu_<version>_<arch>.deb with the tcu
-# component under /usr, its shared-library dependencies (dpkg-shlibdeps, from dpkg-dev) and
-# iproute2 for the unit's `ip link`. Maintainer scripts reload systemd and stop the running
-# instances on removal.
+# component under /usr, its shared-library dependencies (dpkg-shlibdeps, from dpkg-dev; a
+# fixed list without it) and iproute2 for the unit's `ip link`. Maintainer scripts reload
+# systemd and stop the running instances on removal.
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME flyshift-tcu)
 set(CPACK_PACKAGE_VENDOR flyshift)
@@ -71,8 +71,14 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "flyshift maintainers <maintainers@flyshift.invalid>")
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS iproute2)
+find_program(FLYSHIFT_DPKG_SHLIBDEPS dpkg-shlibdeps)
+if(FLYSHIFT_DPKG_SHLIBDEPS)
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS iproute2)
+else()
+  # Without dpkg-dev: the libraries a release build links, unversioned.
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS "iproute2, libc6, libgcc-s1, libstdc++6, libtomlplusplus3")
+endif()
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/packaging/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/packaging/prerm

@@ -292,6 +292,29 @@ TEST(CalibrationFile, TheTcusOwnCheckIsReportedAtTheOffendingKey) {
   EXPECT_EQ(calibration_of("has_planetary = false\nalpha_s = 0.0\nalpha_p = 0.0\n").alpha_s, 0.0);
 }
 
+TEST(CalibrationFile, AFormattedCalibrationReadsBackBitForBit) {
+  Calibration c{};
+  c.J_l_kg_m2 = 9.0775510204081627;  // more digits than the default has
+  c.alpha_p = 4.0 / 3.5;
+  c.k_f_n_m_s2 = 1.0 / 3.0 * 1e-3;
+  c.mass_kg = 1234.0;  // an integral value is written as a float
+  c.has_planetary = false;
+  c.strategy = firmware::ShiftStrategy::min_slip;
+  c.schedule_mode = firmware::ScheduleMode::rpm_rule;
+  c.max_auto_gear = 3;
+  c.upshift_kmh[2][3] = 96.125;
+  const std::string text = tcu_linux::format_calibration(c);
+  const tcu_linux::CalibrationResult result = parse(text);
+  ASSERT_TRUE(std::holds_alternative<tcu_linux::LoadedCalibration>(result))
+      << std::get<tcu_linux::CalibrationFileError>(result).message() << "\n"
+      << text;
+  EXPECT_EQ(std::get<tcu_linux::LoadedCalibration>(result).keys_set,
+            tcu_linux::calibration_keys().size());
+  expect_same(std::get<tcu_linux::LoadedCalibration>(result).calibration, c);
+  EXPECT_NE(text.find("mass_kg = 1234.0  # kg: vehicle mass (Table 1)\n"), std::string::npos)
+      << text;
+}
+
 class CalibrationFileOnDisk : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -149,6 +149,19 @@ TEST_F(TcuCli, TheShippedCalibrationIsAccepted) {
   EXPECT_EQ(r.exit_code, 2) << r.output;  // the calibration passes; the interface is missing
 }
 
+TEST_F(TcuCli, PrintCalibrationGivesAFileThatReadsBackTheSame) {
+  const std::string given = write("given.toml", "mass_kg = 1300\nstrategy = \"comfort\"\n");
+  const CommandResult printed = run("--print-calibration --calibration " + given);
+  ASSERT_EQ(printed.exit_code, 0) << printed.output;
+  EXPECT_TRUE(contains(printed.output, "\nmass_kg = 1300.0  # kg")) << printed.output;
+  EXPECT_TRUE(contains(printed.output, "\nstrategy = \"comfort\"\n")) << printed.output;
+  EXPECT_TRUE(contains(printed.output, "\nJ_f_kg_m2 = 0.5  # kg m^2")) << printed.output;
+  const std::string complete = write("complete.toml", printed.output);
+  const CommandResult again = run("--print-calibration --calibration " + complete);
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(again.output, printed.output);
+}
+
 TEST_F(TcuCli, AMissingInterfaceIsAClearErrorWithTwo) {
   const CommandResult r = run(kNoInterface);
   EXPECT_EQ(r.exit_code, 2) << r.output;

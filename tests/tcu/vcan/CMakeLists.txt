@@ -1,13 +1,14 @@
 # flyshift-tcu on SocketCAN, through tools/vcan/run-with-vcan (natively where the kernel has
-# vcan, else inside User-Mode Linux): lockstep against a plant played by the test, real time,
-# the interface errors. One ctest entry per test case (its own vcan interfaces), label vcan.
+# vcan, else inside User-Mode Linux): lockstep against a plant played by the test (hand-built
+# frames; SIL's own vehicle side, compared with SIL bit for bit), real time, the interface
+# errors. One ctest entry per test case (its own vcan interfaces), label vcan.
 #
 # AddressSanitizer cannot run under UML (tools/vcan/README.md), so this directory builds with
 # the dev preset's sanitizers minus `address` (UBSan stays), and compiles from source, with
 # those flags, everything that runs there: a copy of flyshift-tcu (flyshift-tcu-uml: the
 # firmware, the HAL's SocketCAN backend, flyshift::tcu_linux and main.cpp) and the test
-# program (its in-process reference TCU included). The ASan build of the same code is what
-# tests/tcu/unit runs.
+# program (its in-process reference TCU and SIL's closed loop included). The ASan build of
+# the same code is what tests/tcu/unit and tests/sim run.
 if(NOT TARGET flyshift::hal_linux)
   return()
 endif()
@@ -41,6 +42,13 @@ flyshift_sources_of(flyshift_firmware firmware_sources)
 flyshift_sources_of(flyshift_hal_linux hal_linux_sources)
 flyshift_sources_of(flyshift_tcu_linux tcu_linux_sources)
 flyshift_sources_of(flyshift-tcu tcu_main_sources)
+# SIL's closed loop and its vehicle side (plant model, vehicle CAN adapter, scenario files),
+# for the test that compares lockstep HIL with SIL.
+set(sil_sources)
+foreach(library flyshift_model flyshift_scenario flyshift_plant_can flyshift_sim_core)
+  flyshift_sources_of(${library} sources)
+  list(APPEND sil_sources ${sources})
+endforeach()
 
 # The firmware under its own flags (no exceptions, no RTTI), as flyshift_firmware is built.
 add_library(flyshift_tcu_uml_firmware OBJECT ${firmware_sources})
@@ -60,19 +68,32 @@ add_executable(flyshift-tcu-uml ${tcu_main_sources})
 target_link_libraries(flyshift-tcu-uml PRIVATE flyshift_tcu_uml_core CLI11::CLI11
                                                flyshift::warnings)
 
+add_library(flyshift_tcu_uml_sil STATIC ${sil_sources})
+target_include_directories(flyshift_tcu_uml_sil PUBLIC
+  ${PROJECT_SOURCE_DIR}/model/include ${PROJECT_SOURCE_DIR}/tools/scenario/include
+  ${PROJECT_SOURCE_DIR}/tools/plant/include ${PROJECT_SOURCE_DIR}/tools/sim/include)
+target_link_libraries(flyshift_tcu_uml_sil
+  PUBLIC flyshift_tcu_uml_firmware Eigen3::Eigen
+  PRIVATE tomlplusplus::tomlplusplus flyshift::warnings)
+
 add_executable(flyshift-test-tcu-vcan
   lockstep_test.cpp
   realtime_test.cpp
+  sil_agreement_test.cpp
   ${PROJECT_SOURCE_DIR}/tests/vcan/child_process.cpp)
 target_include_directories(flyshift-test-tcu-vcan PRIVATE ${PROJECT_SOURCE_DIR}/tests/vcan)
-target_link_libraries(flyshift-test-tcu-vcan PRIVATE flyshift_tcu_uml_core flyshift::warnings
-                                                     GTest::gtest_main)
+target_link_libraries(flyshift-test-tcu-vcan PRIVATE flyshift_tcu_uml_core flyshift_tcu_uml_sil
+                                                     flyshift::warnings GTest::gtest_main)
 target_compile_definitions(flyshift-test-tcu-vcan PRIVATE
   FLYSHIFT_TCU_EXE="$<TARGET_FILE:flyshift-tcu-uml>"
-  FLYSHIFT_TCU_DEFAULT_CALIBRATION="${FLYSHIFT_TCU_DEFAULT_CALIBRATION}")
+  FLYSHIFT_TCU_DEFAULT_CALIBRATION="${FLYSHIFT_TCU_DEFAULT_CALIBRATION}"
+  FLYSHIFT_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/tools/sim/scenarios")
 add_dependencies(flyshift-test-tcu-vcan flyshift-tcu-uml)
 set_target_properties(flyshift-test-tcu-vcan PROPERTIES
   CROSSCOMPILING_EMULATOR "${PROJECT_SOURCE_DIR}/tools/vcan/run-with-vcan")
-gtest_discover_tests(flyshift-test-tcu-vcan TEST_PREFIX "vcan.tcu." PROPERTIES TIMEOUT 300)
+# The SIL agreement runs 16000 lockstep steps (about a minute under UML, more on a loaded
+# host): the runner's own limit for the command is raised from its 120 s.
+gtest_discover_tests(flyshift-test-tcu-vcan TEST_PREFIX "vcan.tcu."
+                     PROPERTIES TIMEOUT 400 ENVIRONMENT FLYSHIFT_VCAN_TIMEOUT=300)
 
 set_property(DIRECTORY PROPERTY LABELS vcan tcu)

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -338,6 +339,58 @@ std::vector<std::string> calibration_keys() {
   for (const std::string_view key : kOtherKeys)
     keys.emplace_back(key);
   return keys;
+}
+
+namespace {
+
+// The shortest decimal that reads back as `value` (17 significant digits always do).
+std::string exact(double value) {
+  std::array<char, 40> text{};
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(text.data(), text.size(), "%.*g", digits, value);
+    if (std::strtod(text.data(), nullptr) == value) break;
+  }
+  std::string number = text.data();
+  // A TOML float needs a '.', an exponent, or is inf/nan (refused when read back anyway).
+  if (number.find_first_of(".eEn") == std::string::npos) number += ".0";
+  return number;
+}
+
+template <std::size_t N>
+std::string exact(const std::array<double, N>& values) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < N; ++i)
+    text += (i == 0 ? "" : ", ") + exact(values[i]);
+  return text + "]";
+}
+
+template <std::size_t Rows, std::size_t N>
+std::string exact(const std::array<std::array<double, N>, Rows>& rows) {
+  std::string text = "[\n";
+  for (const auto& row : rows)
+    text += "  " + exact(row) + ",\n";
+  return text + "]";
+}
+
+}  // namespace
+
+std::string format_calibration(const firmware::Calibration<double>& c) {
+  std::string text = "# flyshift-tcu calibration: every key, numbers as exact decimal doubles.\n";
+  for (const auto& parameter : firmware::kCalibrationParameters<double>) {
+    text += std::string(parameter.name) + " = " + exact(c.*parameter.member) + "  # " +
+            std::string(parameter.unit) + ": " + std::string(parameter.doc) + "\n";
+  }
+  text += "has_planetary = " + std::string(c.has_planetary ? "true" : "false") + "\n";
+  text += "gear_ratios = " + exact(c.gear_ratios) + "\n";
+  text += "schedule = \"" + std::string(schedule_name(c.schedule_mode)) + "\"\n";
+  text += "pedal_breakpoints = " + exact(c.pedal_breakpoints) + "\n";
+  text += "upshift_kmh = " + exact(c.upshift_kmh) + "\n";
+  text += "downshift_kmh = " + exact(c.downshift_kmh) + "\n";
+  text += "max_auto_gear = " + std::to_string(c.max_auto_gear) + "\n";
+  text += "strategy = \"" + std::string(strategy_name(c.strategy)) + "\"\n";
+  text += "clutch_curve_capacity_nm = " + exact(c.clutch_curve_capacity_nm) + "\n";
+  text += "clutch_curve_position_pct = " + exact(c.clutch_curve_position_pct) + "\n";
+  return text;
 }
 
 CalibrationResult parse_calibration(std::string_view text, const std::string& source_name) {

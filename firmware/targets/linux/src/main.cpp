@@ -2,6 +2,7 @@
 //
 //   flyshift-tcu --can IFACE [--calibration FILE.toml] [--rate-hz HZ] [--rt-priority N]
 //                [--lockstep [--lockstep-timeout S]] [--duration S] [--quiet]
+//   flyshift-tcu --print-calibration [--calibration FILE.toml]
 //
 // Exit status: 0 after a clean stop (SIGINT/SIGTERM, --duration, the lockstep timeout);
 // 1 a run-time failure or inconsistent options; 2 the CAN interface cannot be used (missing,
@@ -81,6 +82,7 @@ struct Options {
   double duration_s = 0.0;
   int rt_priority = 80;
   bool quiet = false;
+  bool print_calibration = false;
 };
 
 int fail(int status, const std::string& message) {
@@ -168,6 +170,10 @@ int run(const Options& options) {
   if (!check.ok()) {
     return fail(kExitCalibration, "calibration rejected: '" + std::string(check.parameter) +
                                       "': " + std::string(check.reason));
+  }
+  if (options.print_calibration) {
+    std::fputs(tcu_linux::format_calibration(calibration).c_str(), stdout);
+    return 0;
   }
 
   const auto step_ns = static_cast<std::int64_t>(std::llround(calibration.step_s * 1e9));
@@ -279,7 +285,8 @@ int run(const Options& options) {
 int main(int argc, char** argv) {
   CLI::App app{"flyshift-tcu: the flywheel-assisted AMT's TCU firmware on SocketCAN"};
   Options options;
-  app.add_option("--can", options.interface, "SocketCAN interface (can0, vcan0, ...)")->required();
+  app.add_option("--can", options.interface,
+                 "SocketCAN interface (can0, vcan0, ...); required but with --print-calibration");
   app.add_option("--calibration", options.calibration_path,
                  "calibration file (TOML); without it the firmware's defaults");
   CLI::Option* lockstep =
@@ -305,8 +312,14 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", options.quiet,
                "no start-up details, no event log (the ready line, warnings and the exit report "
                "stay)");
+  app.add_flag("--print-calibration", options.print_calibration,
+               "print the complete calibration (the file's, else the defaults) as a calibration "
+               "file and exit");
   try {
     app.parse(argc, argv);
+    if (options.interface.empty() && !options.print_calibration) {
+      throw CLI::RequiredError("--can");
+    }
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }

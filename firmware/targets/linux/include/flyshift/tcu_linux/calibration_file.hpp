@@ -53,6 +53,10 @@ using CalibrationResult = std::variant<LoadedCalibration, CalibrationFileError>;
 [[nodiscard]] CalibrationResult parse_calibration(std::string_view text,
                                                   const std::string& source_name);
 
+// A complete calibration file for `calibration`: every key, numbers with 17 significant
+// digits, so that reading it back gives the same doubles bit for bit.
+[[nodiscard]] std::string format_calibration(const firmware::Calibration<double>& calibration);
+
 // Every key a calibration file may hold, in the order of the Calibration struct's groups.
 [[nodiscard]] std::vector<std::string> calibration_keys();
 
