@@ -11,11 +11,13 @@
 #include <cstdlib>
 #include <memory>
 #include <new>
+#include <string>
 #include <vector>
 
 #include "../common/vehicle_frames.hpp"
 #include "flyshift/can/flyshift_hil.hpp"
 #include "flyshift/hal/memory_bus.hpp"
+#include "flyshift/tcu_linux/status.hpp"
 
 namespace {
 std::atomic<bool> g_counting{false};
@@ -64,6 +66,12 @@ hal::CanFrame tick_frame(std::uint32_t k, std::uint16_t period_us = 1000) {
   tick.HilStepPeriod_us = period_us;
   EXPECT_TRUE(hil::HIL_Tick::pack(tick, frame.payload()).frame_done());
   return frame;
+}
+
+std::string status_of(const firmware::TcuDiagnostics<double>& diagnostics) {
+  tcu_linux::StatusText text{};
+  tcu_linux::format_status(diagnostics, text);
+  return text.data();
 }
 
 bool same_frame(const hal::CanFrame& a, const hal::CanFrame& b) {
@@ -139,7 +147,8 @@ TEST(Lockstep, EachTickGivesTheStepsFramesThenTheAckAsTheTcuSteppedDirectly) {
     expect_step_then_ack(bench.received_by_plant(), bench.reference_step(now_ns, frames), k);
     if (HasFailure()) return;
   }
-  EXPECT_EQ(bench.tcu->diagnostics().mode, firmware::OperatingMode::normal);
+  EXPECT_EQ(bench.tcu->diagnostics().mode, firmware::OperatingMode::normal)
+      << status_of(bench.tcu->diagnostics());
   EXPECT_EQ(bench.tcu->diagnostics().signals.engaged_gear, 2);
   EXPECT_EQ(bench.tcu->diagnostics().timing_faults, 0U);
   EXPECT_EQ(bench.tcu->diagnostics().foreign_frames, 0U);
@@ -258,7 +267,8 @@ TEST(Realtime, AStepTakesEveryPendingFrameStampedWithItsTime) {
     for (std::size_t i = 0; i < got.size(); ++i)
       EXPECT_TRUE(same_frame(got[i], expected[i])) << "step " << k;
   }
-  EXPECT_EQ(bench.tcu->diagnostics().mode, firmware::OperatingMode::normal);
+  EXPECT_EQ(bench.tcu->diagnostics().mode, firmware::OperatingMode::normal)
+      << status_of(bench.tcu->diagnostics());
   EXPECT_EQ(bench.tcu->diagnostics().rx[0].from_the_future, 0U);
 }
 
