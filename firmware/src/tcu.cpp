@@ -214,10 +214,21 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
   VehicleSignals<Scalar>& s = signals_;
   if (rx(RxMessage::engine_data).fresh()) w_e_sampled_.sample(s.w_e_rad_s, now_ns);
   if (rx(RxMessage::output_speed).fresh()) w_l_sampled_.sample(s.w_l_rad_s, now_ns);
-  if (rx(RxMessage::clutch_status).fresh()) capacity_sampled_.sample(s.clutch_capacity_nm, now_ns);
-  capacity_now_ = capacity_sampled_.have && now_ns - capacity_sampled_.time_ns <= 10 * kNsPerMs
-                      ? max_of(capacity_sampled_.at(now_ns), Scalar{})
-                      : s.clutch_capacity_nm;
+  // The actuator model, one step on with the last command sent.
+  if (capacity_commanded_) {
+    const Scalar dt = calibration_.step_s;
+    actuator_setpoint_nm_ = step_towards(actuator_setpoint_nm_, sent_capacity_nm_,
+                                         calibration_.clutch_actuator_rate_nm_s * dt);
+    actuator_model_nm_ += (actuator_setpoint_nm_ - actuator_model_nm_) * dt /
+                          (calibration_.clutch_actuator_time_constant_s + dt);
+  } else {
+    actuator_setpoint_nm_ = s.clutch_capacity_nm;
+    actuator_model_nm_ = s.clutch_capacity_nm;
+  }
+  if (rx(RxMessage::clutch_status).fresh()) {
+    actuator_offset_nm_ = s.clutch_capacity_nm - actuator_model_nm_;
+  }
+  capacity_now_ = max_of(actuator_model_nm_ + actuator_offset_nm_, Scalar{});
   // Carried forward at most two cycles; beyond that the supervision reports the loss.
   w_e_now_ = w_e_sampled_.have && now_ns - w_e_sampled_.time_ns <= 10 * kNsPerMs
                  ? w_e_sampled_.at(now_ns)
@@ -422,6 +433,8 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
     }
     m.ClutchCapacityTarget_Nm = capacity;
     m.ClutchPositionTarget_pct = clutch_position_pct_;
+    capacity_commanded_ = m.ClutchControlMode != ModeValue::Hold;
+    sent_capacity_nm_ = m.ClutchControlMode == ModeValue::Position ? capacity : Scalar{};
     static_cast<void>(emit<can::TCU_ClutchCommand>(m, TxMessage::clutch_command, to_send, written));
   }
   if (due[static_cast<std::size_t>(TxMessage::gear_command)]) {

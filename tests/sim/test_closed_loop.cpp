@@ -61,7 +61,7 @@ TEST(ClosedLoop, UpshiftFatShiftsOneToFourSafely) {
   EXPECT_LT(r.observer.max_flywheel_speed_error_pct, 1.0);
   EXPECT_LT(r.observer.max_grade_error_pct_points, 0.5);
   EXPECT_GT(r.observer.slipping_samples, 100U);
-  EXPECT_LT(r.observer.p95_slipping_clutch_error_pct, 10.0);
+  EXPECT_LT(r.observer.max_slipping_clutch_error_pct, 10.0);  // of the capacity, while slipping
   // The max_power strategy keeps the car accelerating through the 1-2 shift (paper §3.2).
   EXPECT_GT(r.summary.shifts[0].min_acceleration_m_s2, 0.0);
 }

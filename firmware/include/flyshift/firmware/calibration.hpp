@@ -53,7 +53,11 @@ struct Calibration {
 
   // --- Observer (pole placement: each estimate's error decays as exp(-bandwidth t)) ------
   Scalar observer_grade_bandwidth_rad_s = from_double<Scalar>(4.0);
-  Scalar observer_clutch_bandwidth_rad_s = from_double<Scalar>(40.0);
+  // The slipping clutch's torque is its reported capacity (the model part, instant) plus a
+  // correction for what the report gets wrong (friction coefficient, sensor error): those
+  // drift slowly, so a slow pole (0.2 s) that does not chase the 10-ms difference quotients
+  // of the speeds through capacity transients.
+  Scalar observer_clutch_bandwidth_rad_s = from_double<Scalar>(5.0);
   Scalar observer_engine_bias_bandwidth_rad_s = from_double<Scalar>(4.0);
 
   // --- Scheduler ----------------------------------------------------------------------
@@ -101,9 +105,14 @@ struct Calibration {
   Scalar clutch_release_rate_nm_s = from_double<Scalar>(2000.0);
   Scalar clutch_apply_rate_nm_s = from_double<Scalar>(1500.0);  // after lock-up
   Scalar clutch_open_threshold_nm = from_double<Scalar>(2.0);   // gear may move below this
-  Scalar engage_time_s = from_double<Scalar>(0.45);             // slip -> 0 profile duration
-  Scalar lockup_slip_rpm = from_double<Scalar>(25.0);           // lock-up allowed below
-  Scalar lockup_margin = from_double<Scalar>(1.3);              // capacity / lock torque
+  // The clutch actuator's response (its data sheet): the setpoint slews at most this fast,
+  // the capacity follows it with a first-order lag. The observer runs the commands through
+  // it between the actuator's 5-ms reports.
+  Scalar clutch_actuator_rate_nm_s = from_double<Scalar>(4000.0);
+  Scalar clutch_actuator_time_constant_s = from_double<Scalar>(0.02);
+  Scalar engage_time_s = from_double<Scalar>(0.45);    // slip -> 0 profile duration
+  Scalar lockup_slip_rpm = from_double<Scalar>(25.0);  // lock-up allowed below
+  Scalar lockup_margin = from_double<Scalar>(1.3);     // capacity / lock torque
   Scalar release_timeout_s = from_double<Scalar>(0.6);
   Scalar neutral_timeout_s = from_double<Scalar>(0.4);
   Scalar gear_engage_timeout_s = from_double<Scalar>(0.8);

@@ -54,6 +54,8 @@ inline constexpr std::array kCalibrationParameters = {
   P<Scalar>{"clutch_release_rate_nm_s", "N m/s", 50.0, 20000.0, "release ramp", &Calibration<Scalar>::clutch_release_rate_nm_s},
   P<Scalar>{"clutch_apply_rate_nm_s", "N m/s", 50.0, 20000.0, "ramp to hold after lock-up", &Calibration<Scalar>::clutch_apply_rate_nm_s},
   P<Scalar>{"clutch_open_threshold_nm", "N m", 0.5, 20.0, "gear may move only below this capacity", &Calibration<Scalar>::clutch_open_threshold_nm},
+  P<Scalar>{"clutch_actuator_rate_nm_s", "N m/s", 100.0, 100000.0, "clutch actuator slew rate (data sheet)", &Calibration<Scalar>::clutch_actuator_rate_nm_s},
+  P<Scalar>{"clutch_actuator_time_constant_s", "s", 0.0, 0.5, "clutch actuator lag (data sheet)", &Calibration<Scalar>::clutch_actuator_time_constant_s},
   P<Scalar>{"engage_time_s", "s", 0.05, 3.0, "slip-to-zero profile duration", &Calibration<Scalar>::engage_time_s},
   P<Scalar>{"lockup_slip_rpm", "rpm", 1.0, 200.0, "lock-up commanded only below this slip", &Calibration<Scalar>::lockup_slip_rpm},
   P<Scalar>{"lockup_margin", "-", 1.0, 3.0, "capacity over lock torque at lock-up", &Calibration<Scalar>::lockup_margin},

@@ -142,7 +142,13 @@ class Tcu {
   };
   SampledSpeed w_e_sampled_{};
   SampledSpeed w_l_sampled_{};
-  SampledSpeed capacity_sampled_{};  // the reported clutch capacity (5 ms), carried likewise
+  // The clutch capacity between the actuator's 5-ms reports: the commands sent, through the
+  // actuator's slew limit and lag, plus the offset the last report showed.
+  Scalar sent_capacity_nm_{};
+  bool capacity_commanded_ = false;  // a Position/Open command has gone out (not Hold)
+  Scalar actuator_setpoint_nm_{};
+  Scalar actuator_model_nm_{};
+  Scalar actuator_offset_nm_{};
   Scalar w_e_now_{};
   Scalar w_l_now_{};
   Scalar capacity_now_{};
