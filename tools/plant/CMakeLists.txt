@@ -14,3 +14,4 @@ add_library(flyshift::plant_can ALIAS flyshift_plant_can)
 target_include_directories(flyshift_plant_can PUBLIC include)
 target_link_libraries(flyshift_plant_can PUBLIC flyshift::model flyshift::hal flyshift::can
                                          PRIVATE flyshift::warnings)
+add_subdirectory(hil)
