@@ -15,4 +15,4 @@ target_link_libraries(flyshift_sim_core PUBLIC flyshift::model flyshift::scenari
                                          PRIVATE flyshift::warnings)
 
 add_executable(flyshift-sim src/main.cpp)
-target_link_libraries(flyshift-sim PRIVATE flyshift::sim_core CLI11::CLI11 flyshift::warnings)
+target_link_libraries(flyshift-sim PRIVATE flyshift::sim_core flyshift::hal_log CLI11::CLI11 flyshift::warnings)

@@ -2,12 +2,17 @@
 //
 //   flyshift-sim open-loop SCENARIO.toml [--out FILE.csv] [--inputs FILE.csv] [overrides]
 //   flyshift-sim closed-loop SCENARIO.toml [--out FILE.csv] [--strategy S] [--no-baseline]
+//                            [--candump FILE.log]
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
 
+#include "flyshift/hal/candump_log.hpp"
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
 #include "flyshift/sim/open_loop.hpp"
@@ -85,11 +90,63 @@ int run_open_loop_command(const OpenLoopOptions& options) {
 struct ClosedLoopOptions {
   std::string scenario_path;
   std::string out_path;
+  std::string candump_path;
   std::optional<std::string> strategy;
   std::optional<double> slope;
   std::optional<double> t_end_s;
   bool no_baseline = false;
   bool quiet = false;
+};
+
+// Every frame of a SIL run as candump -L, in bus order (each step: the vehicle's frames the
+// TCU received, then the TCU's), stamped with the simulated time of the step, on interface
+// vcan0: the lines of a lockstep HIL log on vcan0 (tests/hil compares the two). Written to a
+// temporary file and renamed into place when the run succeeds, like the trajectory.
+class SilCandump {
+ public:
+  [[nodiscard]] bool open(const std::string& path, std::string& error) {
+    path_ = path;
+    temporary_path_ = path + ".tmp";
+    file_.open(temporary_path_, std::ios::binary | std::ios::trunc);
+    if (!file_) {
+      error = path + ": cannot create the candump log: " + std::strerror(errno);
+      return false;
+    }
+    return true;
+  }
+  void write(std::int64_t now_ns, std::span<const flyshift::hal::CanFrame> frames) {
+    for (flyshift::hal::CanFrame frame : frames) {
+      frame.timestamp_ns = now_ns;
+      if (!writer_.write(frame, "vcan0")) failed_ = true;
+    }
+  }
+  [[nodiscard]] bool commit(std::string& error) {
+    file_.close();
+    if (failed_ || !file_ || std::rename(temporary_path_.c_str(), path_.c_str()) != 0) {
+      error = path_ + ": writing the candump log failed";
+      std::remove(temporary_path_.c_str());
+      return false;
+    }
+    return true;
+  }
+  SilCandump() = default;
+  SilCandump(const SilCandump&) = delete;
+  SilCandump& operator=(const SilCandump&) = delete;
+  SilCandump(SilCandump&&) = delete;
+  SilCandump& operator=(SilCandump&&) = delete;
+  ~SilCandump() {
+    if (file_.is_open()) {
+      file_.close();
+      std::remove(temporary_path_.c_str());
+    }
+  }
+
+ private:
+  std::string path_;
+  std::string temporary_path_;
+  std::ofstream file_;
+  flyshift::hal::CandumpWriter writer_{file_};
+  bool failed_ = false;
 };
 
 // The baseline run's trajectory goes beside the FAT one: up.csv -> up-baseline.csv.
@@ -121,7 +178,8 @@ std::string tcu_row(const flyshift::firmware::TcuDiagnostics<double>& d) {
 }
 
 int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool baseline,
-                            const std::string& out_path, bool quiet, bool& all_safe) {
+                            const std::string& out_path, const std::string& candump_path,
+                            bool quiet, bool& all_safe) {
   flyshift::scenario::Scenario variant = scenario;
   if (baseline) variant.config = "mt";
   auto configuration = flyshift::scenario::build_configuration(variant);
@@ -131,6 +189,8 @@ int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool b
   flyshift::sim::TrajectoryCsv csv;
   std::string error;
   if (!out_path.empty() && !csv.open(out_path, error, tcu_columns())) return fail(error);
+  SilCandump candump;
+  if (!candump_path.empty() && !candump.open(candump_path, error)) return fail(error);
   long long step = 0;
   const auto every =
       std::max(1LL, std::llround(variant.output_interval_s / calibration.value().step_s));
@@ -138,12 +198,17 @@ int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool b
       variant, configuration.value(), calibration.value(),
       {.sink =
            [&](const flyshift::sim::StepView& view) {
+             if (!candump_path.empty()) {
+               candump.write(view.now_ns, view.received);
+               candump.write(view.now_ns, view.sent);
+             }
              if (step++ % every == 0)
                csv.write(view.output, view.inputs, tcu_row(view.diagnostics));
            },
        .around_tcu_step = {},
        .before_step = {}});
   if (!out_path.empty() && !csv.commit(error)) return fail(error);
+  if (!candump_path.empty() && !candump.commit(error)) return fail(error);
   all_safe = all_safe && result.safety.violations == 0;
   if (!quiet) {
     const char* strategy =
@@ -171,6 +236,7 @@ int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool b
     }
     std::cout << "  " << result.safety.format();
     if (!out_path.empty()) std::cout << "  trajectory          : " << out_path << '\n';
+    if (!candump_path.empty()) std::cout << "  candump log         : " << candump_path << '\n';
   }
   return 0;
 }
@@ -199,14 +265,15 @@ int run_closed_loop_command(const ClosedLoopOptions& options) {
                 "with compare_baseline, the AMT baseline beside it");
   }
   bool all_safe = true;
-  if (int status =
-          run_closed_loop_variant(scenario, false, options.out_path, options.quiet, all_safe);
+  if (int status = run_closed_loop_variant(scenario, false, options.out_path, options.candump_path,
+                                           options.quiet, all_safe);
       status != 0) {
     return status;
   }
   if (scenario.tcu->compare_baseline) {
     const std::string path = options.out_path.empty() ? "" : baseline_path(options.out_path);
-    if (int status = run_closed_loop_variant(scenario, true, path, options.quiet, all_safe);
+    const std::string log = options.candump_path.empty() ? "" : baseline_path(options.candump_path);
+    if (int status = run_closed_loop_variant(scenario, true, path, log, options.quiet, all_safe);
         status != 0) {
       return status;
     }
@@ -260,6 +327,9 @@ int main(int argc, char** argv) {
   closed_loop->add_option("--t-end", closed.t_end_s, "simulated time, s")
       ->check(CLI::Range(1e-3, 3600.0));
   closed_loop->add_flag("--no-baseline", closed.no_baseline, "run the FAT car only");
+  closed_loop->add_option("--candump", closed.candump_path,
+                          "candump -L log of every frame of the FAT run, simulated-time stamps "
+                          "(the baseline's beside it, *-baseline.log)");
   closed_loop->add_flag("--quiet", closed.quiet, "print no report");
   try {
     app.parse(argc, argv);
