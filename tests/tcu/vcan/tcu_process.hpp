@@ -41,9 +41,15 @@ class TcuProcess {
   [[nodiscard]] const std::string& output() const { return output_; }
 
  private:
-  static std::vector<std::string> with_program(std::vector<std::string> arguments) {
-    arguments.insert(arguments.begin(), FLYSHIFT_TCU_EXE);
-    return arguments;
+  // Built front to back: inserting at begin() made GCC 12 -O3 report a null dereference
+  // inside std::string's move (a false positive, but -Werror).
+  static std::vector<std::string> with_program(const std::vector<std::string>& arguments) {
+    std::vector<std::string> all;
+    all.reserve(arguments.size() + 1);
+    all.emplace_back(FLYSHIFT_TCU_EXE);
+    for (const std::string& argument : arguments)
+      all.push_back(argument);
+    return all;
   }
   vcan_test::ChildProcess child_;
   std::string output_;
