@@ -58,6 +58,7 @@ struct Options {
   std::optional<std::string> strategy;
   std::optional<double> slope;
   std::optional<double> t_end_s;
+  std::optional<double> step_ms;
   int tick_timeout_ms = 2000;
   std::string status = "auto";
   bool quiet = false;
@@ -115,6 +116,15 @@ int run(const Options& options) {
   // plant's, its limits are the safety invariants'.
   auto calibration = flyshift::sim::build_calibration(scenario, configuration.value(), false);
   if (!calibration.ok()) return fail(calibration.error().message());
+  if (options.step_ms) {
+    calibration.value().step_s = *options.step_ms * 1e-3;
+    const flyshift::firmware::CalibrationCheck check =
+        flyshift::firmware::validate(calibration.value());
+    if (!check.ok()) {
+      return fail("--step-ms: '" + std::string(check.parameter) +
+                  "': " + std::string(check.reason));
+    }
+  }
   if (!options.write_calibration_path.empty()) {
     return write_calibration(scenario, calibration.value(), options.write_calibration_path);
   }
@@ -174,6 +184,10 @@ int main(int argc, char** argv) {
   app.add_option("--slope", options.slope, "road slope, rise/run (0.2 = 20 %)")
       ->check(CLI::Range(-1.0, 1.0));
   app.add_option("--t-end", options.t_end_s, "simulated time, s")->check(CLI::Range(1e-3, 3600.0));
+  app.add_option("--step-ms", options.step_ms,
+                 "the control step of the plant and of the TCU (its calibration's step_s; "
+                 "--write-calibration writes it), ms; default the scenario's")
+      ->check(CLI::Range(0.1, 20.0));
   app.add_option("--tick-timeout-ms", options.tick_timeout_ms,
                  "lockstep: how long to wait for the TCU's HIL_TickAck")
       ->check(CLI::Range(1, 600000));

@@ -1,6 +1,7 @@
 #include "flyshift/plant/hil/plant_process.hpp"
 
 #include <poll.h>
+#include <sys/resource.h>
 #include <sys/timerfd.h>
 #include <time.h>
 #include <unistd.h>
@@ -534,6 +535,17 @@ class Runner {
                     p.p50_us, p.p99_us, p.max_us, kLatenessSampleSteps, lateness_.size(),
                     static_cast<unsigned long long>(deadline_misses_),
                     static_cast<unsigned long long>(skipped_steps_));
+      std::cout << line.data();
+    }
+    rusage usage{};
+    if (::getrusage(RUSAGE_SELF, &usage) == 0 && steps_ > 0) {
+      const double user_s = static_cast<double>(usage.ru_utime.tv_sec) +
+                            static_cast<double>(usage.ru_utime.tv_usec) * 1e-6;
+      const double system_s = static_cast<double>(usage.ru_stime.tv_sec) +
+                              static_cast<double>(usage.ru_stime.tv_usec) * 1e-6;
+      std::snprintf(line.data(), line.size(),
+                    "  CPU                 : %.2f s user, %.2f s system (%.0f us a step)\n", user_s,
+                    system_s, (user_s + system_s) * 1e6 / static_cast<double>(steps_));
       std::cout << line.data();
     }
     for (const FaultSpec& spec : faults_.specs()) {
