@@ -22,3 +22,5 @@ target_compile_definitions(flyshift-test-hil-unit PRIVATE
 add_dependencies(flyshift-test-hil-unit flyshift-plant)
 gtest_discover_tests(flyshift-test-hil-unit TEST_PREFIX "hil-unit.")
 set_property(DIRECTORY PROPERTY LABELS unit hil)  # PROPERTIES LABELS "a;b" keeps only "a"
+
+add_subdirectory(vcan)
