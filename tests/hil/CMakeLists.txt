@@ -4,6 +4,7 @@
 #          and its command line (the calibration it writes for flyshift-tcu, bad input),
 #          labels unit;hil
 #   vcan/  the two processes on vcan, in User-Mode Linux here (tools/vcan), label vcan
+#   bench/ flyshift-bench-hil, the reaction latency over vcan (release builds)
 if(NOT TARGET flyshift::plant_hil)
   return()
 endif()
@@ -22,5 +23,16 @@ target_compile_definitions(flyshift-test-hil-unit PRIVATE
 add_dependencies(flyshift-test-hil-unit flyshift-plant)
 gtest_discover_tests(flyshift-test-hil-unit TEST_PREFIX "hil-unit.")
 set_property(DIRECTORY PROPERTY LABELS unit hil)  # PROPERTIES LABELS "a;b" keeps only "a"
+
+# flyshift-bench-hil (tools/flyshift bench runs every tests/bench/flyshift-bench-* of the
+# release build): the TCU's reaction latency over vcan and real-time jitter. A script that
+# brings up vcan itself; not in a sanitizing build, whose programs cannot run under UML.
+if(FLYSHIFT_BUILD_BENCHMARKS AND NOT FLYSHIFT_SANITIZE)
+  configure_file(bench/flyshift-bench-hil.in flyshift-bench-hil.in @ONLY)
+  file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/tests/bench/flyshift-bench-hil
+       INPUT ${CMAKE_CURRENT_BINARY_DIR}/flyshift-bench-hil.in
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                        WORLD_READ WORLD_EXECUTE)
+endif()
 
 add_subdirectory(vcan)
