@@ -452,6 +452,19 @@ void ShiftSequencer<Scalar>::step_abort(const SequencerInputs<Scalar>& in,
   }
 }
 
+template <typename Scalar>
+void ShiftSequencer<Scalar>::resume(int engaged_gear, Scalar clutch_capacity_nm, bool locked) {
+  reset(engaged_gear);
+  out_.clutch_capacity_nm = clamp_of(clutch_capacity_nm, Scalar{}, c_.clutch_hold_capacity_nm);
+  out_.clutch_open = !(Scalar{} < out_.clutch_capacity_nm);
+  locked_ = locked;
+  if (engaged_gear != 0 && !locked && c_.clutch_open_threshold_nm < out_.clutch_capacity_nm) {
+    out_.shift_in_progress = true;
+    aborts_in_shift_ = 1;  // the reset was the first upset of this "shift"
+    enter(ShiftPhase::abort);
+  }
+}
+
 template class ShiftSequencer<double>;
 template class ShiftSequencer<float>;
 template class ShiftSequencer<Q40_24>;

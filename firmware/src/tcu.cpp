@@ -69,6 +69,12 @@ CalibrationCheck Tcu<Scalar>::configure(const Calibration<Scalar>& calibration) 
   observer_.configure(calibration_);
   scheduler_.configure(calibration_);
   sequencer_.configure(calibration_);
+  speed_plausibility_.configure(calibration_);
+  clutch_tracking_.configure(calibration_);
+  bus_state_ = hal::BusStateTracker{};
+  gear_actuator_timeout_ = false;
+  resumed_ = false;
+  selector_ = Selector::unknown;
   if (!calibration_valid_) sequencer_.enter_safe_state();
   diag_ = TcuDiagnostics<Scalar>{};
   diag_.calibration = check;
@@ -95,11 +101,12 @@ void Tcu<Scalar>::start(std::int64_t now_ns) {
 template <typename Scalar>
 template <typename Message>
 void Tcu<Scalar>::accept(const hal::CanFrame& frame, std::int64_t now_ns, RxMessage which) {
-  if (rx(which).template check<Message>(frame, now_ns) != RxVerdict::accepted) return;
   typename Message::template Physical<Scalar> m{};
-  // Out-of-range raw values are kept by decode() and flagged; the plausibility checks
-  // below judge them. A length error cannot happen after check().
-  static_cast<void>(Message::unpack(frame.payload(), m));
+  // A value outside its DBC range in an intact frame: the sender is alive but its data is
+  // not usable; the frame is refused like a corrupted one (the timeout then reacts).
+  const bool in_range =
+      frame.length == Message::kLengthBytes && Message::unpack(frame.payload(), m).ok();
+  if (rx(which).template check<Message>(frame, now_ns, in_range) != RxVerdict::accepted) return;
   VehicleSignals<Scalar>& s = signals_;
   if constexpr (std::is_same_v<Message, can::ECU_EngineData>) {
     s.engine_running = m.EngineRunning;
@@ -121,7 +128,9 @@ void Tcu<Scalar>::accept(const hal::CanFrame& frame, std::int64_t now_ns, RxMess
   } else if constexpr (std::is_same_v<Message, can::GEA_GearStatus>) {
     const auto gear = static_cast<int>(m.GearEngaged);
     s.gear_report_valid = gear >= 0 && gear <= kGearCount && !(gear != 0 && m.GearNeutral);
-    s.engaged_gear = s.gear_report_valid ? gear : 0;
+    // An invalid report (two positions at once, no gear the box has) changes nothing: the
+    // last valid gear stands while the monitor reacts (LimpHome holds it).
+    if (s.gear_report_valid) s.engaged_gear = gear;
     s.gear_neutral = m.GearNeutral;
     s.gear_synchronising = m.GearSynchronising;
     s.gear_fault = m.GearFaultActive;
@@ -147,7 +156,11 @@ void Tcu<Scalar>::accept(const hal::CanFrame& frame, std::int64_t now_ns, RxMess
 
 template <typename Scalar>
 void Tcu<Scalar>::receive(const hal::CanFrame& frame, std::int64_t now_ns) {
-  if (frame.is_extended() || frame.is_error()) {
+  if (frame.is_error()) {
+    bus_state_.apply(frame);  // the controller's own report: warning, passive, bus-off
+    return;
+  }
+  if (frame.is_extended()) {
     ++diag_.foreign_frames;
     return;
   }
@@ -226,6 +239,7 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
     actuator_model_nm_ = s.clutch_capacity_nm;
   }
   if (rx(RxMessage::clutch_status).fresh()) {
+    clutch_tracking_.report(now_ns, s.clutch_capacity_nm, actuator_model_nm_, capacity_commanded_);
     actuator_offset_nm_ = s.clutch_capacity_nm - actuator_model_nm_;
   }
   capacity_now_ = max_of(actuator_model_nm_ + actuator_offset_nm_, Scalar{});
@@ -265,22 +279,19 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
   }
   observer_.update(in, topology);
 
-  // Plausibility: the flywheel sensor against the kinematics (eq. 6), the primary shaft
-  // against the output through the engaged gear. 50 ms of disagreement make a fault.
-  bool plausible = true;
-  const ObserverEstimates<Scalar>& e = observer_.estimates();
-  if (calibration_.has_planetary && s.flywheel_speed_valid) {
-    const Scalar tolerance =
-        from_double<Scalar>(20.0) + from_double<Scalar>(0.05) * abs_of(e.w_f_rad_s);
-    if (tolerance < abs_of(s.w_f_measured_rad_s - e.w_f_rad_s)) plausible = false;
-  }
-  if (s.engaged_gear != 0 && s.primary_speed_valid && s.output_speed_valid) {
-    const Scalar expected = observer_.gear_ratio(s.engaged_gear) * s.w_l_rad_s;
-    const Scalar tolerance =
-        from_double<Scalar>(20.0) + from_double<Scalar>(0.05) * abs_of(expected);
-    if (tolerance < abs_of(s.w_p_rad_s - expected)) plausible = false;
-  }
-  implausible_steps_ = plausible ? 0 : min_of(implausible_steps_ + 1, 1000);
+  // Plausibility of the speeds against each other (speed_plausibility.hpp).
+  SpeedPlausibilityInputs<Scalar> speeds{};
+  speeds.w_e_rad_s = w_e_now_;
+  speeds.w_p_rad_s = s.w_p_rad_s;
+  speeds.w_l_rad_s = s.w_l_rad_s;
+  speeds.w_f_measured_rad_s = s.w_f_measured_rad_s;
+  speeds.w_f_kinematic_rad_s = observer_.estimates().w_f_rad_s;
+  speeds.engaged_gear = s.engaged_gear;
+  speeds.engine_valid = rx(RxMessage::engine_data).ok() && s.engine_speed_valid;
+  speeds.primary_valid = rx(RxMessage::primary_speed).ok() && s.primary_speed_valid;
+  speeds.output_valid = rx(RxMessage::output_speed).ok() && s.output_speed_valid;
+  speeds.flywheel_valid = rx(RxMessage::flywheel_speed).ok() && s.flywheel_speed_valid;
+  static_cast<void>(speed_plausibility_.update(speeds));
 }
 
 template <typename Scalar>
@@ -295,32 +306,54 @@ void Tcu<Scalar>::control() {
   for (const RxSupervisor& supervisor : rx_)
     all_received = all_received && supervisor.received_once();
   monitor.all_received_once = all_received;
-  monitor.engine_data_ok = ok(RxMessage::engine_data) && s.engine_speed_valid;
-  monitor.engine_status_ok = ok(RxMessage::engine_status);
+  // Bus-off: the controller neither sends nor receives; every message counts as lost at
+  // once (not only after its timeout), until the controller reports its restart.
+  const bool bus_off = bus_state_.state() == hal::BusState::kBusOff;
+  const auto usable = [&](RxMessage which) { return ok(which) && !bus_off; };
+  const SpeedPlausibilityVerdict& speeds = speed_plausibility_.verdict();
+  monitor.engine_data_ok = usable(RxMessage::engine_data) && s.engine_speed_valid;
+  monitor.engine_status_ok = usable(RxMessage::engine_status);
   monitor.engine_degraded = s.engine_fault_state >= 2U && s.engine_fault_state != 7U;
-  monitor.clutch_status_ok = ok(RxMessage::clutch_status);
-  monitor.gear_status_ok = ok(RxMessage::gear_status) && s.gear_report_valid;
-  monitor.output_speed_ok = ok(RxMessage::output_speed) && s.output_speed_valid;
-  monitor.primary_speed_ok = ok(RxMessage::primary_speed) && s.primary_speed_valid;
+  monitor.clutch_status_ok = usable(RxMessage::clutch_status);
+  monitor.gear_status_ok = usable(RxMessage::gear_status) && s.gear_report_valid;
+  monitor.output_speed_ok = usable(RxMessage::output_speed) && s.output_speed_valid;
+  monitor.primary_speed_ok = usable(RxMessage::primary_speed) && s.primary_speed_valid;
   monitor.flywheel_speed_ok =
-      !calibration_.has_planetary || (ok(RxMessage::flywheel_speed) && s.flywheel_speed_valid);
-  monitor.speeds_plausible = implausible_steps_ < 50;
-  monitor.driver_controls_ok = ok(RxMessage::driver_controls);
-  monitor.clutch_fault = s.clutch_fault;
-  monitor.gear_fault = s.gear_fault;
+      !calibration_.has_planetary || (usable(RxMessage::flywheel_speed) && s.flywheel_speed_valid);
+  monitor.speeds_plausible =
+      !speeds.primary_implausible && !speeds.flywheel_implausible && !speeds.unattributed;
+  monitor.output_speed_plausible = !speeds.output_implausible;
+  monitor.driver_controls_ok = usable(RxMessage::driver_controls);
+  // A gear that was not left (neutral timeout) or not reached (engage timeout) with the
+  // clutch open: the gear actuator does not do what it is told.
+  const AbortCause abort = sequencer_.outputs().last_abort;
+  if (abort == AbortCause::neutral_timeout || abort == AbortCause::gear_engage_timeout) {
+    gear_actuator_timeout_ = true;
+  }
+  monitor.clutch_fault = s.clutch_fault || clutch_tracking_.faulty();
+  monitor.gear_fault = s.gear_fault || gear_actuator_timeout_;
+  monitor.gear_engage_timeout = gear_actuator_timeout_;
   const RxCounters& ecu = rx(RxMessage::engine_data).counters();
   monitor.ecu_e2e_errors = ecu.bad_crc + ecu.wrong_sequence > 0U && !ok(RxMessage::engine_data);
+  // The selector: an undefined value, or Park or Reverse at speed, is not obeyed; the last
+  // plausible selector stays.
+  const Scalar v_kmh = s.w_l_rad_s * calibration_.wheel_radius_m / calibration_.final_drive_ratio *
+                       from_double<Scalar>(3.6);
+  const bool parking_or_reversing = s.selector == Selector::park || s.selector == Selector::reverse;
+  monitor.selector_plausible =
+      !monitor.driver_controls_ok ||
+      (s.selector != Selector::unknown &&
+       !(parking_or_reversing && calibration_.selector_plausible_kmh < abs_of(v_kmh)));
   const MonitorOutputs verdict = evaluate_safety(monitor);
   const OperatingMode mode = verdict.mode;
 
-  if (monitor.driver_controls_ok) selector_ = s.selector;
+  if (monitor.driver_controls_ok && monitor.selector_plausible) selector_ = s.selector;
   const Selector selector = selector_;
   const bool drive_selected = selector == Selector::drive || selector == Selector::manual;
 
   SchedulerInputs<Scalar> sched{};
   sched.gear = s.engaged_gear;
-  sched.v_kmh = s.w_l_rad_s * calibration_.wheel_radius_m / calibration_.final_drive_ratio *
-                from_double<Scalar>(3.6);
+  sched.v_kmh = v_kmh;
   sched.pedal = s.pedal;
   sched.engine_rpm = rad_s_to_rpm(s.w_e_rad_s);
   sched.grade_pct = observer_.estimates().grade_pct;
@@ -339,6 +372,16 @@ void Tcu<Scalar>::control() {
   if (mode == OperatingMode::safe_state) {
     sequencer_.enter_safe_state();
   } else if (mode != OperatingMode::init) {
+    if (!resumed_) {
+      // Out of Init (power-up, reset): take over the car as the actuators report it.
+      const int gear = s.engaged_gear;
+      const Scalar slip =
+          gear >= 1 ? abs_of(w_e_now_ - observer_.gear_ratio(gear) * w_l_now_) : Scalar{};
+      const bool locked = gear >= 1 && slip < rpm_to_rad_s(calibration_.lockup_slip_rpm) &&
+                          calibration_.clutch_open_threshold_nm < s.clutch_capacity_nm;
+      sequencer_.resume(gear, s.clutch_capacity_nm, locked);
+      resumed_ = true;
+    }
     SequencerInputs<Scalar> seq{};
     seq.target_gear = target;
     seq.engaged_gear = s.engaged_gear;
@@ -351,7 +394,12 @@ void Tcu<Scalar>::control() {
     seq.intervention_acknowledged = s.intervention_active;
     seq.engine_available = monitor.engine_status_ok && !monitor.engine_degraded;
     seq.allow_shift = mode_allows_shifts;
-    seq.feedback_ok = mode != OperatingMode::limp_home;
+    // Feedback usable: everything LimpHome stands for but a gear actuator that timed out
+    // (then the abort recovers: the clutch closes on the gear the box has).
+    seq.feedback_ok = mode != OperatingMode::limp_home ||
+                      (monitor.engine_data_ok && monitor.clutch_status_ok &&
+                       monitor.gear_status_ok && monitor.output_speed_ok &&
+                       monitor.output_speed_plausible && !monitor.clutch_fault && !s.gear_fault);
     seq.drive_selected = drive_selected;
     const Scalar held_capacity = sequencer_.outputs().clutch_capacity_nm;
     const bool was_in_drive = sequencer_.outputs().phase == ShiftPhase::drive;
@@ -363,6 +411,12 @@ void Tcu<Scalar>::control() {
   }
   diag_.mode = mode;
   diag_.faults = verdict.faults;
+  diag_.bus_state = bus_state_.state();
+  diag_.bus_off_events = static_cast<std::uint32_t>(bus_state_.bus_off_events());
+  diag_.speed_plausibility = speeds;
+  diag_.clutch_tracking_fault = clutch_tracking_.faulty();
+  diag_.gear_actuator_timeout = gear_actuator_timeout_;
+  diag_.selector_plausible = monitor.selector_plausible;
   diag_.signals = s;
   diag_.estimates = observer_.estimates();
   diag_.sequencer = sequencer_.outputs();

@@ -14,7 +14,8 @@ add_dependencies(flyshift-test-sim-cli flyshift-sim)
 gtest_discover_tests(flyshift-test-sim-cli TEST_PREFIX "sim-cli." PROPERTIES LABELS system)
 
 # SIL: firmware and plant closed loop (safety invariants at every step).
-add_executable(flyshift-test-sil test_closed_loop.cpp test_closed_loop_scalars.cpp)
+add_executable(flyshift-test-sil test_closed_loop.cpp test_closed_loop_scalars.cpp
+                                 test_fault_matrix.cpp)
 target_link_libraries(flyshift-test-sil PRIVATE flyshift::sim_core GTest::gtest_main flyshift::warnings)
 target_compile_definitions(flyshift-test-sil PRIVATE
   FLYSHIFT_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../tools/sim/scenarios")

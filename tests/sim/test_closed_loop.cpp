@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "flyshift/can/flyshift.hpp"
@@ -244,88 +243,7 @@ TEST(ClosedLoop, TwoRunsSendTheSameFrames) {
   EXPECT_EQ(digest(s), digest(s));
 }
 
-// A lost ECU_EngineData: LimpHome in time (the invariants check the deadline), the shift in
-// progress aborted and the clutch opened; the TCU keeps sending its frames.
-TEST(ClosedLoop, LostEngineDataLeadsToLimpHome) {
-  scenario::Scenario s = load("upshift.toml");
-  s.t_end_s = 8.0;
-  ClosedLoopHooks hooks;
-  bool faulted = false;
-  hooks.before_step = [&](std::int64_t now_ns, plant::VehicleCanAdapter& vehicle) {
-    if (!faulted && now_ns >= 5'600'000'000) {  // inside the 1-2 shift (it starts at ~5.5 s)
-      plant::VehicleFaults faults = vehicle.faults();
-      faults.messages[can::ECU_EngineData::kFrameId].drop = true;
-      vehicle.set_faults(faults);
-      faulted = true;
-    }
-  };
-  std::int64_t limp_since_ns = -1;
-  hooks.sink = [&](const StepView& view) {
-    if (limp_since_ns < 0 && view.diagnostics.mode == firmware::OperatingMode::limp_home) {
-      limp_since_ns = view.now_ns;
-    }
-  };
-  const ClosedLoopResult r = run(s, false, hooks);
-  expect_safe(r);
-  ASSERT_GE(limp_since_ns, 0);
-  // Three 5-ms cycles after the last frame (sent at most 5 ms before the fault), plus a step.
-  EXPECT_LE(limp_since_ns - 5'600'000'000, 21'000'000);
-  EXPECT_EQ(r.final_diagnostics.mode, firmware::OperatingMode::limp_home);
-  EXPECT_TRUE(r.final_diagnostics.faults.ecu_comms);
-}
-
-// The reaction table, row by row: each received message lost (dropped), frozen (its alive
-// counter stops) or corrupted (bad CRC) in the middle of the 1-2 shift. The invariants check
-// at every step that the documented mode is reached within a step of the three-cycle
-// timeout; here also that the TCU ends in it, reports it, and kept the car safe.
-struct LossRow {
-  std::uint32_t id;
-  const char* name;
-  firmware::OperatingMode mode;
-};
-class LostMessage : public ::testing::TestWithParam<std::tuple<LossRow, int>> {};
-
-TEST_P(LostMessage, LeadsToItsDegradedModeInTime) {
-  const auto& [row, kind] = GetParam();
-  scenario::Scenario s = load("upshift.toml");
-  s.t_end_s = 7.0;
-  ClosedLoopHooks hooks;
-  bool faulted = false;
-  hooks.before_step = [&, row = row, kind = kind](std::int64_t now_ns,
-                                                  plant::VehicleCanAdapter& vehicle) {
-    if (faulted || now_ns < 5'600'000'000) return;
-    plant::VehicleFaults faults = vehicle.faults();
-    plant::MessageFaults& m = faults.messages[row.id];
-    m.drop = kind == 0;
-    m.freeze_alive_counter = kind == 1;
-    m.corrupt_crc = kind == 2;
-    vehicle.set_faults(faults);
-    faulted = true;
-  };
-  const ClosedLoopResult r = run(s, false, hooks);
-  expect_safe(r);
-  EXPECT_EQ(r.final_diagnostics.mode, row.mode) << row.name;
-  EXPECT_GE(r.final_diagnostics.faults.count, 1U) << row.name;
-}
-
-const LossRow kLossRows[] = {
-    {can::ECU_EngineData::kFrameId, "ECU_EngineData", firmware::OperatingMode::limp_home},
-    {can::ECU_EngineStatus::kFrameId, "ECU_EngineStatus", firmware::OperatingMode::degraded},
-    {can::CLU_ClutchStatus::kFrameId, "CLU_ClutchStatus", firmware::OperatingMode::limp_home},
-    {can::GEA_GearStatus::kFrameId, "GEA_GearStatus", firmware::OperatingMode::limp_home},
-    {can::SPD_PrimarySpeed::kFrameId, "SPD_PrimarySpeed", firmware::OperatingMode::degraded},
-    {can::SPD_OutputSpeed::kFrameId, "SPD_OutputSpeed", firmware::OperatingMode::limp_home},
-    {can::SPD_FlywheelSpeed::kFrameId, "SPD_FlywheelSpeed", firmware::OperatingMode::degraded},
-    {can::DRV_DriverControls::kFrameId, "DRV_DriverControls", firmware::OperatingMode::degraded},
-};
-std::string loss_name(const ::testing::TestParamInfo<std::tuple<LossRow, int>>& param) {
-  static const char* const kKinds[] = {"dropped", "frozen", "bad_crc"};
-  return std::string(std::get<0>(param.param).name) + "_" + kKinds[std::get<1>(param.param)];
-}
-INSTANTIATE_TEST_SUITE_P(ReactionTable, LostMessage,
-                         ::testing::Combine(::testing::ValuesIn(kLossRows),
-                                            ::testing::Values(0, 1, 2)),
-                         loss_name);
+// The reaction table, row by row, is the fault matrix (test_fault_matrix.cpp).
 
 TEST(ClosedLoop, InvalidCalibrationOverrideIsALocatedError) {
   scenario::Scenario s = load("upshift.toml");

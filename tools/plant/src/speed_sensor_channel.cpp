@@ -16,6 +16,7 @@ double SpeedSensorChannel::read(double speed_rpm, const SpeedSensorFault& fault)
     return *stuck_rpm_;
   }
   stuck_rpm_.reset();
+  speed_rpm *= fault.gain;
   if (fault.noise_rpm > 0.0) return speed_rpm + fault.noise_rpm * standard_normal();
   return speed_rpm;
 }

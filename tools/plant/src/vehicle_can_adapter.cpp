@@ -105,6 +105,10 @@ void VehicleCanAdapter::reset(const model::InitialCondition& initial) {
   intervention_ = {};
   measured_clutch_nm_ = initial.clutch_capacity_nm;
   stuck_clutch_nm_ = initial.clutch_capacity_nm;
+  slow_clutch_nm_ = initial.clutch_capacity_nm;
+  last_transmit_ns_ = 0;
+  reported_gear_ = gear_command_;
+  stuck_gear_ = gear_command_;
   last_engaged_gear_ = gear_command_;
   for (TxChannel& channel : tx_) {
     channel.schedule.reset();
@@ -126,12 +130,34 @@ void VehicleCanAdapter::set_faults(const VehicleFaults& faults) {
           "vehicle faults: a message fault on a frame the plant does not send");
     }
   }
+  for (const auto& [frame_id, fault] : faults.messages) {
+    const bool has_out_of_range = frame_id == can::CLU_ClutchStatus::kFrameId ||
+                                  frame_id == can::ECU_EngineStatus::kFrameId ||
+                                  frame_id == can::DRV_DriverControls::kFrameId;
+    if (fault.out_of_range && !has_out_of_range) {
+      throw std::invalid_argument(
+          "vehicle faults: out_of_range on a message with no raw value outside its range");
+    }
+  }
   for (const SpeedSensorFault& fault : faults.speed_sensors) {
     if (!(std::isfinite(fault.noise_rpm) && fault.noise_rpm >= 0.0)) {
       throw std::invalid_argument("vehicle faults: speed sensor noise must be finite and >= 0");
     }
+    if (!(std::isfinite(fault.gain) && fault.gain > 0.0)) {
+      throw std::invalid_argument("vehicle faults: speed sensor gain must be finite and > 0");
+    }
+  }
+  if (!(std::isfinite(faults.clutch_slew_limit_nm_s) && faults.clutch_slew_limit_nm_s >= 0.0)) {
+    throw std::invalid_argument("vehicle faults: clutch slew limit must be finite and >= 0");
+  }
+  if (faults.selector_override < -1 || faults.selector_override > 7) {
+    throw std::invalid_argument("vehicle faults: selector override must be -1 or 0..7");
   }
   if (faults.clutch_stuck && !faults_.clutch_stuck) stuck_clutch_nm_ = measured_clutch_nm_;
+  if (faults.clutch_slew_limit_nm_s > 0.0 && !(faults_.clutch_slew_limit_nm_s > 0.0)) {
+    slow_clutch_nm_ = measured_clutch_nm_;
+  }
+  if (faults.gear_stuck && !faults_.gear_stuck) stuck_gear_ = reported_gear_;
   faults_ = faults;
 }
 
@@ -232,7 +258,9 @@ void VehicleCanAdapter::receive_engine_request(std::int64_t now_ns, const hal::C
 }
 
 double VehicleCanAdapter::clutch_command_nm(std::int64_t now_ns) const {
-  return faults_.clutch_stuck ? stuck_clutch_nm_ : commanded_clutch_nm(now_ns);
+  if (faults_.clutch_stuck) return stuck_clutch_nm_;
+  if (faults_.clutch_slew_limit_nm_s > 0.0) return slow_clutch_nm_;
+  return commanded_clutch_nm(now_ns);
 }
 
 double VehicleCanAdapter::commanded_clutch_nm(std::int64_t now_ns) const {
@@ -243,6 +271,8 @@ double VehicleCanAdapter::commanded_clutch_nm(std::int64_t now_ns) const {
 }
 
 int VehicleCanAdapter::gear_command(std::int64_t now_ns) const {
+  if (faults_.gear_stuck) return stuck_gear_;
+  if (faults_.gear_fails_to_engage && reported_gear_ == 0) return 0;
   if (gear_rx_.timed_out(now_ns) && options_.gear_on_timeout == GearTimeoutAction::neutral) {
     return 0;
   }

@@ -1,6 +1,8 @@
 // VehicleCanAdapter, transmit side: the plant's sensor output -> the frames of the ECU, the
 // actuators, the speed sensors and the driver controls, with the message faults.
+#include <algorithm>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 #include <type_traits>
 
@@ -20,14 +22,30 @@ void require_frame(const can::CodecResult& result) {
   if (!result.frame_done()) throw std::logic_error("vehicle CAN adapter: payload size mismatch");
 }
 
+// The message's signal a fault sends beyond its DBC range: its raw field at the raw maximum.
+template <typename Message>
+void put_out_of_range(std::span<std::uint8_t> payload) {
+  typename Message::Raw raw{};
+  require_frame(Message::unpack(payload, raw));
+  if constexpr (std::is_same_v<Message, can::CLU_ClutchStatus>) {
+    raw.ClutchCapacityMeasured_Nm = 0xFFFU;  // 819 N m, range 0..800
+  } else if constexpr (std::is_same_v<Message, can::ECU_EngineStatus>) {
+    raw.AcceleratorPedal_pct = 0x3FFU;  // 102.3 %, range 0..100
+  } else if constexpr (std::is_same_v<Message, can::DRV_DriverControls>) {
+    raw.BrakePressure_bar = 0xFFFU;  // 204.75 bar, range 0..200
+  }
+  require_frame(Message::pack(raw, payload));
+}
+
 // Packs and E2E-protects one message; `corrupt_crc` inverts the CRC afterwards.
 template <typename Message>
 hal::CanFrame protected_frame(const typename Message::template Physical<double>& physical,
-                              std::uint8_t alive_counter, bool corrupt_crc) {
+                              std::uint8_t alive_counter, const MessageFaults& fault) {
   std::array<std::uint8_t, Message::kLengthBytes> payload{};
   require_frame(Message::pack(physical, payload));
+  if (fault.out_of_range) put_out_of_range<Message>(payload);
   require_frame(Message::e2e_protect(payload, alive_counter));
-  if (corrupt_crc) payload[Message::kE2eCrcByte] ^= 0xFFU;
+  if (fault.corrupt_crc) payload[Message::kE2eCrcByte] ^= 0xFFU;
   return hal::CanFrame::classic(Message::kFrameId, payload);
 }
 
@@ -93,6 +111,13 @@ can::GEA_GearStatus::Physical<double> VehicleCanAdapter::gear_status(
   status.GearSynchronising = sensors.gear_phase == model::GearPhase::synchronising;
   status.GearFaultActive = false;
   status.GearFaultCode = Code::None;
+  if (faults_.gear_reports_two_gears) {
+    // In a gear and in neutral at once; in neutral, the gear it last had besides.
+    status.GearNeutral = true;
+    if (sensors.engaged_gear == 0) {
+      status.GearEngaged = static_cast<Message::GearEngagedValue>(last_engaged_gear_);
+    }
+  }
   switch (sensors.gear_phase) {
     case model::GearPhase::engaged:
       status.SelectorForkPosition_mm = fork_side_mm(sensors.engaged_gear);
@@ -161,6 +186,15 @@ std::size_t VehicleCanAdapter::transmit(std::int64_t now_ns, const model::PlantO
   const model::PlantSensors& sensors = output.sensors;
   measured_clutch_nm_ = sensors.clutch_capacity_nm;
   if (sensors.engaged_gear > 0) last_engaged_gear_ = sensors.engaged_gear;
+  reported_gear_ = sensors.engaged_gear;
+  // A slow clutch actuator: the command slews towards the TCU's at the fault's limit.
+  const double dt_s = static_cast<double>(now_ns - last_transmit_ns_) * 1e-9;
+  last_transmit_ns_ = now_ns;
+  if (faults_.clutch_slew_limit_nm_s > 0.0 && dt_s > 0.0) {
+    const double wanted = commanded_clutch_nm(now_ns);
+    const double room = faults_.clutch_slew_limit_nm_s * dt_s;
+    slow_clutch_nm_ += std::clamp(wanted - slow_clutch_nm_, -room, room);
+  }
 
   while (!delayed_.empty() && delayed_.begin()->first <= now_ns) {
     hal::CanFrame frame = delayed_.begin()->second;
@@ -177,7 +211,7 @@ std::size_t VehicleCanAdapter::transmit(std::int64_t now_ns, const model::PlantO
     const auto send = [&](auto message, const auto& physical) {
       using Message = typename decltype(message)::type;
       const std::uint8_t counter = take_counter(k, fault.freeze_alive_counter);
-      dispatch(protected_frame<Message>(physical, counter, fault.corrupt_crc), fault, now_ns, out);
+      dispatch(protected_frame<Message>(physical, counter, fault), fault, now_ns, out);
     };
     switch (frame_id) {
       case can::CLU_ClutchStatus::kFrameId:
@@ -235,6 +269,10 @@ std::size_t VehicleCanAdapter::transmit(std::int64_t now_ns, const model::PlantO
         can::DRV_DriverControls::Physical<double> controls;
         controls.SelectorPosition =
             static_cast<can::DRV_DriverControls::SelectorPositionValue>(driver.selector);
+        if (faults_.selector_override >= 0) {
+          controls.SelectorPosition = static_cast<can::DRV_DriverControls::SelectorPositionValue>(
+              faults_.selector_override);
+        }
         controls.KickdownSwitch = driver.kickdown;
         controls.PaddleUp = driver.paddle_up;
         controls.PaddleDown = driver.paddle_down;

@@ -96,6 +96,7 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
   hal::MemoryBus bus(&clock, false);
   auto tcu_node = std::make_unique<hal::StaticMemoryBusNode<512>>(bus);
   auto vehicle_node = std::make_unique<hal::StaticMemoryBusNode<512>>(bus);
+  auto other_node = std::make_unique<hal::StaticMemoryBusNode<1>>(bus);  // sends only
   auto tcu = std::make_unique<firmware::Tcu<double>>();
   static_cast<void>(tcu->configure(calibration));
 
@@ -105,10 +106,13 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
                                calibration.engine_request_max_nm});
   std::vector<hal::CanFrame> to_tcu;
   std::vector<hal::CanFrame> from_vehicle;
+  std::vector<hal::CanFrame> from_others;
+  std::vector<hal::CanFrame> controller_errors;
   std::vector<hal::CanFrame> from_tcu(firmware::kMaxTxFramesPerStep);
   to_tcu.reserve(64);
   from_vehicle.reserve(64);
   const double grade_settle_s = 2.0;
+  hal::CanFrame frame_scratch{};
 
   for (long long k = 0; k < vehicle.step_count(); ++k) {
     const std::int64_t now_ns = static_cast<std::int64_t>(k) * vehicle.step_ns();
@@ -120,6 +124,25 @@ ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,
     vehicle.transmit(now_ns, from_vehicle);
     for (const hal::CanFrame& frame : from_vehicle)
       static_cast<void>(vehicle_node->send(frame));
+    if (hooks.other_nodes) {
+      from_others.clear();
+      hooks.other_nodes(now_ns, from_others);
+      for (const hal::CanFrame& frame : from_others)
+        static_cast<void>(other_node->send(frame));
+    }
+    if (hooks.tcu_controller) {
+      controller_errors.clear();
+      hooks.tcu_controller(now_ns, controller_errors);
+      for (const hal::CanFrame& frame : controller_errors)
+        tcu_node->report_controller_error(frame);
+    }
+    if (hooks.reset_tcu && hooks.reset_tcu(now_ns)) {
+      static_cast<void>(tcu->configure(calibration));
+      invariants.restarted(now_ns);
+    }
+    // The other node keeps nothing: it only sends.
+    while (other_node->receive(frame_scratch) == hal::ReceiveStatus::kReceived) {
+    }
     to_tcu.clear();
     hal::CanFrame frame{};
     while (tcu_node->receive(frame) == hal::ReceiveStatus::kReceived) {

@@ -91,7 +91,13 @@ void SafetyInvariants::violation(std::int64_t now_ns, const char* rule, std::str
   }
 }
 
+void SafetyInvariants::restarted(std::int64_t now_ns) {
+  // A TCU message is due within its phase offset (at most 8 ms) plus its cycle of the start.
+  last_sent_ns_.fill(now_ns + 8 * kNsPerMs);
+}
+
 void SafetyInvariants::delivered(const hal::CanFrame& frame, std::int64_t now_ns) {
+  if (frame.is_error()) return;  // the TCU controller's own state reports
   for (std::size_t k = 0; k < kRxRules.size(); ++k) {
     if (frame.id == kRxRules[k].id && !frame.is_extended()) {
       last_delivered_ns_[k] = now_ns;

@@ -140,7 +140,7 @@ struct ScaledSignal {
   [[nodiscard]] constexpr Scalar decode(std::int64_t raw, std::uint64_t bit,
                                         CodecResult& result) const noexcept {
     const Scalar value = ScalarTraits<Scalar>::from_int64(raw) * factor + offset;
-    if (value < minimum || value > maximum) result.flag(CodecStatus::out_of_range, bit);
+    if (outside_range(value)) result.flag(CodecStatus::out_of_range, bit);
     return value;
   }
 
@@ -153,8 +153,18 @@ struct ScaledSignal {
         Traits::from_int64(static_cast<std::int64_t>(raw >> 1U)) * Traits::from_int64(2) +
         Traits::from_int64(static_cast<std::int64_t>(raw & 1U));
     const Scalar value = whole * factor + offset;
-    if (value < minimum || value > maximum) result.flag(CodecStatus::out_of_range, bit);
+    if (outside_range(value)) result.flag(CodecStatus::out_of_range, bit);
     return value;
+  }
+
+  // Beyond [minimum, maximum] by more than half a raw step: a raw value at the limit stays
+  // in range in every scalar type (in fixed point raw x factor rounds, e.g. 4000 x 0.025
+  // comes out a few 1e-5 above 100), one step beyond is out of it.
+  [[nodiscard]] constexpr bool outside_range(Scalar value) const noexcept {
+    const Scalar half_step = (factor < Scalar{} ? Scalar{} - factor : factor) *
+                             ScalarTraits<Scalar>::from_int64(1) /
+                             ScalarTraits<Scalar>::from_int64(2);
+    return value < minimum - half_step || value > maximum + half_step;
   }
 };
 

@@ -144,6 +144,24 @@ struct Calibration {
                                         from_double<Scalar>(55.0),  from_double<Scalar>(40.0),
                                         from_double<Scalar>(20.0),  from_double<Scalar>(0.0)};
 
+  // --- Fault detection (README "Degraded modes") ---------------------------------------
+  // Speed plausibility: a residual between the speeds (primary against output through the
+  // engaged gear; flywheel against eq. 6 from engine and output) is bad beyond
+  // tolerance + ratio x |expected|; a sensor is judged implausible once its residuals have
+  // been bad for speed_plausibility_time_s (a leaky count: bad steps count 2, good ones -1,
+  // so that noise bad a third of the time is caught too). Latched until reset.
+  Scalar speed_plausibility_tolerance_rad_s = from_double<Scalar>(10.0);
+  Scalar speed_plausibility_tolerance_ratio = from_double<Scalar>(0.03);
+  Scalar speed_plausibility_time_s = from_double<Scalar>(0.05);
+  // Clutch actuator tracking: the reported capacity against the actuator's model driven by
+  // the commands sent (rate and lag above); apart by more than the error for the time, the
+  // actuator is stuck or slow. Latched until reset.
+  Scalar clutch_tracking_error_nm = from_double<Scalar>(40.0);
+  Scalar clutch_tracking_time_s = from_double<Scalar>(0.1);
+  // Park or Reverse selected above this speed is implausible (the last plausible selector
+  // is kept).
+  Scalar selector_plausible_kmh = from_double<Scalar>(5.0);
+
   // --- Time ---------------------------------------------------------------------------
   Scalar step_s = from_double<Scalar>(1e-3);  // the control step (1 kHz)
 };

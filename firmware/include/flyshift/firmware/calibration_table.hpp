@@ -79,6 +79,12 @@ inline constexpr std::array kCalibrationParameters = {
   P<Scalar>{"launch_engage_rpm", "rpm", 600.0, 3000.0, "launch: the clutch starts to bite here", &Calibration<Scalar>::launch_engage_rpm},
   P<Scalar>{"launch_capacity_per_rpm", "N m/rpm", 0.01, 5.0, "launch: capacity per rpm above the bite", &Calibration<Scalar>::launch_capacity_per_rpm},
   P<Scalar>{"stall_protect_rpm", "rpm", 400.0, 2000.0, "a locked clutch opens below this", &Calibration<Scalar>::stall_protect_rpm},
+  P<Scalar>{"speed_plausibility_tolerance_rad_s", "rad/s", 1.0, 200.0, "speed residual tolerance, absolute", &Calibration<Scalar>::speed_plausibility_tolerance_rad_s},
+  P<Scalar>{"speed_plausibility_tolerance_ratio", "-", 0.0, 0.5, "speed residual tolerance, of the expected speed", &Calibration<Scalar>::speed_plausibility_tolerance_ratio},
+  P<Scalar>{"speed_plausibility_time_s", "s", 0.005, 2.0, "a speed sensor implausible after this", &Calibration<Scalar>::speed_plausibility_time_s},
+  P<Scalar>{"clutch_tracking_error_nm", "N m", 5.0, 400.0, "clutch report vs model: stuck or slow beyond", &Calibration<Scalar>::clutch_tracking_error_nm},
+  P<Scalar>{"clutch_tracking_time_s", "s", 0.01, 2.0, "clutch tracking error held this long", &Calibration<Scalar>::clutch_tracking_time_s},
+  P<Scalar>{"selector_plausible_kmh", "km/h", 1.0, 50.0, "P or R above this speed is implausible", &Calibration<Scalar>::selector_plausible_kmh},
   P<Scalar>{"step_s", "s", 1e-4, 0.02, "control step", &Calibration<Scalar>::step_s},
 };
 // clang-format on

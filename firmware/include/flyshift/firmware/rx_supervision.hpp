@@ -26,6 +26,7 @@ enum class RxVerdict : std::uint8_t {
   wrong_sequence,
   from_the_future,  // timestamp ahead of the step's time: not believed
   malformed,        // RTR, error, FD or extended frame with a contract id
+  out_of_range,     // intact (E2E good) but a signal outside its DBC range: content refused
 };
 
 struct RxCounters {
@@ -36,6 +37,7 @@ struct RxCounters {
   std::uint32_t wrong_sequence = 0;
   std::uint32_t from_the_future = 0;
   std::uint32_t malformed = 0;
+  std::uint32_t out_of_range = 0;
   std::uint32_t timeouts = 0;  // transitions into timed-out
 };
 
@@ -54,11 +56,15 @@ class RxSupervisor {
     last_ns_ = now_ns;
   }
 
-  // Checks one frame; `crc_ok` from the message's generated e2e_crc_ok, `alive_counter`
-  // read from its payload. Returns the verdict and counts it.
+  // Checks one frame of Message: length, CRC, alive counter, timestamp. `in_range`: every
+  // signal decoded within its DBC range; an intact frame that is not is refused as
+  // out_of_range (its alive counter still counts: the sender is alive, its data is not
+  // usable). Returns the verdict and counts it.
   template <typename Message>
-  [[nodiscard]] RxVerdict check(const hal::CanFrame& frame, std::int64_t now_ns) {
-    const RxVerdict verdict = judge<Message>(frame, now_ns);
+  [[nodiscard]] RxVerdict check(const hal::CanFrame& frame, std::int64_t now_ns,
+                                bool in_range = true) {
+    RxVerdict verdict = judge<Message>(frame, now_ns);
+    if (verdict == RxVerdict::accepted && !in_range) verdict = RxVerdict::out_of_range;
     count(verdict);
     if (verdict == RxVerdict::accepted) {
       received_once_ = true;
@@ -135,6 +141,9 @@ class RxSupervisor {
         break;
       case RxVerdict::malformed:
         ++counters_.malformed;
+        break;
+      case RxVerdict::out_of_range:
+        ++counters_.out_of_range;
         break;
     }
   }

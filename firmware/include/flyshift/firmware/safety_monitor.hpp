@@ -3,18 +3,23 @@
 // the frames are checked, so a message that times out (three cycles) changes the mode in
 // the same step.
 //
-// Degraded modes (the reaction table; README "Degraded modes"):
+// Degraded modes (the reaction table, one row a fault: README "Degraded modes"):
 //   SafeState  calibration invalid, or a shift abort that could not recover: clutch open,
 //              gear held, no engine request, TcuReady false. Latched until reset.
-//   LimpHome   engine data (engine speed), clutch status, gear status or output speed lost
-//              or invalid, or an actuator fault: no new shift; a running shift aborts (clutch
-//              opens, gear held); in Drive the present gear and clutch state are held; no
-//              engine request.
+//   LimpHome   engine data (engine speed), clutch status, gear status or output speed lost,
+//              E2E-failing, out of range or invalid; the output speed implausible; the
+//              controller bus-off; the clutch actuator faulty (reported, or stuck or slow:
+//              not tracking its commands); the gear actuator faulty (reported, or failing to
+//              leave or reach a gear in its phase timeout): no new shift; a running shift
+//              aborts (clutch opens, gear held); in Drive the present gear and clutch state
+//              are held; no engine request. With a gear actuator fault only the abort
+//              recovers (the clutch closes again on the gear the box has).
 //   Degraded   engine status (intervention acknowledgement) lost or the ECU reporting
 //              Degraded or worse: shifts continue clutch-only, no engine request. Driver
-//              controls lost: the last selector is kept, no shifts but protection.
-//              Primary or flywheel speed lost or implausible: reported, shifting goes on
-//              (neither is needed by the observer or the sequencer).
+//              controls lost: the last selector is kept, no shifts but protection; the
+//              selector implausible (undefined, or P/R at speed): the last plausible one is
+//              kept. Primary or flywheel speed lost or implausible: reported, shifting goes
+//              on (neither is needed by the observer or the sequencer).
 //   Init       until every required message has been received once.
 //   Normal     otherwise.
 #pragma once
@@ -77,10 +82,13 @@ struct MonitorInputs {
   bool output_speed_ok = false;
   bool primary_speed_ok = false;
   bool flywheel_speed_ok = false;
-  bool speeds_plausible = true;
+  bool speeds_plausible = true;        // primary and flywheel (and the no-planetary pair)
+  bool output_speed_plausible = true;  // the output speed agrees with the others
   bool driver_controls_ok = false;
+  bool selector_plausible = true;
   bool clutch_fault = false;
-  bool gear_fault = false;
+  bool gear_fault = false;           // reported by the actuator, or a phase timeout below
+  bool gear_engage_timeout = false;  // the gear did not leave or reach a gear in time
   bool observer_fault = false;
   bool ecu_e2e_errors = false;  // recent E2E rejections (for the code only)
 };
@@ -97,9 +105,9 @@ struct MonitorOutputs {
   f.ecu_comms = !in.engine_data_ok || !in.engine_status_ok;
   f.clutch_comms = !in.clutch_status_ok;
   f.gear_comms = !in.gear_status_ok;
-  f.speed_sensors =
-      !in.output_speed_ok || !in.primary_speed_ok || !in.flywheel_speed_ok || !in.speeds_plausible;
-  f.driver_comms = !in.driver_controls_ok;
+  f.speed_sensors = !in.output_speed_ok || !in.primary_speed_ok || !in.flywheel_speed_ok ||
+                    !in.speeds_plausible || !in.output_speed_plausible;
+  f.driver_comms = !in.driver_controls_ok || !in.selector_plausible;
   f.clutch_actuator = in.clutch_fault;
   f.gear_actuator = in.gear_fault;
   f.shift_timeout = in.shift_aborted;
@@ -113,11 +121,13 @@ struct MonitorOutputs {
       {f.calibration, 1538},          {in.sequencer_safe_state, 1537},
       {!in.engine_data_ok, 257},      {!in.clutch_status_ok, 513},
       {in.clutch_fault, 515},         {!in.gear_status_ok, 769},
-      {in.gear_fault, 771},           {!in.output_speed_ok, 1026},
+      {in.gear_engage_timeout, 772},  {in.gear_fault && !in.gear_engage_timeout, 771},
+      {!in.output_speed_ok, 1026},    {!in.output_speed_plausible, 1028},
       {!in.engine_status_ok, 257},    {in.ecu_e2e_errors, 258},
       {in.shift_aborted, 1537},       {!in.primary_speed_ok, 1025},
       {!in.flywheel_speed_ok, 1027},  {!in.speeds_plausible, 1028},
-      {!in.driver_controls_ok, 1281}, {in.observer_fault, 1539},
+      {!in.driver_controls_ok, 1281}, {!in.selector_plausible, 1281},
+      {in.observer_fault, 1539},
   };
   for (const Entry& entry : entries) {
     if (!entry.present) continue;
@@ -129,10 +139,12 @@ struct MonitorOutputs {
   } else if (!in.all_received_once) {
     out.mode = OperatingMode::init;
   } else if (!in.engine_data_ok || !in.clutch_status_ok || !in.gear_status_ok ||
-             !in.output_speed_ok || in.clutch_fault || in.gear_fault) {
+             !in.output_speed_ok || !in.output_speed_plausible || in.clutch_fault ||
+             in.gear_fault) {
     out.mode = OperatingMode::limp_home;
   } else if (!in.engine_status_ok || in.engine_degraded || !in.driver_controls_ok ||
-             !in.primary_speed_ok || !in.flywheel_speed_ok || !in.speeds_plausible) {
+             !in.selector_plausible || !in.primary_speed_ok || !in.flywheel_speed_ok ||
+             !in.speeds_plausible) {
     out.mode = OperatingMode::degraded;
   } else {
     out.mode = OperatingMode::normal;

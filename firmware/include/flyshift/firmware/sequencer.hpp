@@ -100,6 +100,13 @@ class ShiftSequencer {
                                        const FatObserver<Scalar>& observer);
   // The safe state on demand (calibration invalid, operating mode SafeState).
   void enter_safe_state();
+  // After a (re)start, the car as the actuators report it: the gear engaged (0: none) and
+  // the clutch capacity. Locked (a gear, the clutch closed without slip): Drive, locked, the
+  // clutch held from where it is. A gear engaged with the clutch slipping (a reset in the
+  // middle of a shift): the abort path from the reported capacity (the clutch opens, then
+  // closes on that gear; a second failure latches the safe state). No gear: Drive in
+  // neutral, the clutch opening from where it is before a gear is engaged.
+  void resume(int engaged_gear, Scalar clutch_capacity_nm, bool locked);
 
   [[nodiscard]] const SequencerOutputs<Scalar>& outputs() const { return out_; }
   [[nodiscard]] Scalar time_since_last_shift_s() const { return since_shift_s_; }

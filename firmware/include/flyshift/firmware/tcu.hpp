@@ -16,12 +16,15 @@
 #include <span>
 
 #include "flyshift/firmware/calibration.hpp"
+#include "flyshift/firmware/clutch_tracking.hpp"
 #include "flyshift/firmware/observer.hpp"
 #include "flyshift/firmware/rx_supervision.hpp"
 #include "flyshift/firmware/safety_monitor.hpp"
 #include "flyshift/firmware/scheduler.hpp"
 #include "flyshift/firmware/sequencer.hpp"
+#include "flyshift/firmware/speed_plausibility.hpp"
 #include "flyshift/firmware/vehicle_signals.hpp"
+#include "flyshift/hal/bus_state.hpp"
 #include "flyshift/hal/can_frame.hpp"
 
 namespace flyshift::firmware {
@@ -68,9 +71,17 @@ struct TcuDiagnostics {
   std::array<RxCounters, kRxMessageCount> rx{};
   std::array<bool, kRxMessageCount> rx_ok{};
   std::uint32_t foreign_frames = 0;  // ids outside the contract's RX set
-  std::uint32_t timing_faults = 0;   // steps whose spacing was off by more than half a step
-  std::uint32_t tx_overflows = 0;    // frames that did not fit the caller's buffer
-  std::uint32_t tx_refused = 0;      // frames outside the TX whitelist (a programming error)
+  // The controller's state from the error frames among the received ones (bus-off: every
+  // received message is treated as lost until the controller has restarted).
+  hal::BusState bus_state = hal::BusState::kErrorActive;
+  std::uint32_t bus_off_events = 0;
+  SpeedPlausibilityVerdict speed_plausibility{};
+  bool clutch_tracking_fault = false;  // latched: stuck or slow clutch actuator
+  bool gear_actuator_timeout = false;  // latched: a gear not left or reached in time
+  bool selector_plausible = true;
+  std::uint32_t timing_faults = 0;  // steps whose spacing was off by more than half a step
+  std::uint32_t tx_overflows = 0;   // frames that did not fit the caller's buffer
+  std::uint32_t tx_refused = 0;     // frames outside the TX whitelist (a programming error)
   std::uint64_t steps = 0;
 };
 
@@ -119,7 +130,11 @@ class Tcu {
   bool paddle_up_before_ = false;
   bool paddle_down_before_ = false;
   Selector selector_{Selector::unknown};
-  int implausible_steps_ = 0;
+  SpeedPlausibility<Scalar> speed_plausibility_{};
+  ClutchTracking<Scalar> clutch_tracking_{};
+  hal::BusStateTracker bus_state_{};
+  bool gear_actuator_timeout_ = false;
+  bool resumed_ = false;  // the sequencer has taken over the car as reported
   // Engine (5 ms) and output (10 ms) speeds come at different times: each is carried to the
   // step's time with the rate of its last two samples, so the kinematics (eq. 6) and the
   // slip see one instant.

@@ -74,6 +74,11 @@ class MemoryBusNode : public CanBus {
   [[nodiscard]] BusCounters counters() const override;
   [[nodiscard]] bool supports_fd() const override;
 
+  // This node's own controller reports an error frame (its bus-off, warning, restart), as
+  // opposed to MemoryBus::inject_error_frame, which every node sees. While this node is
+  // bus-off it takes no part in the bus: it neither sends nor receives data frames.
+  void report_controller_error(const CanFrame& frame);
+
   [[nodiscard]] std::size_t pending() const { return queued_; }
   [[nodiscard]] std::size_t capacity() const { return queue_.size(); }
 
@@ -237,10 +242,18 @@ inline bool MemoryBusNode::supports_fd() const {
   return bus_ != nullptr && bus_->fd_enabled();
 }
 
+inline void MemoryBusNode::report_controller_error(const CanFrame& frame) {
+  CanFrame error_frame = frame;
+  error_frame.set(CanFlag::kError);
+  if (bus_ != nullptr && bus_->clock_ != nullptr) error_frame.timestamp_ns = bus_->clock_->now_ns();
+  accept(error_frame);
+}
+
 inline void MemoryBusNode::accept(const CanFrame& frame) {
   // The state follows error frames as they arrive, even when the queue is full, so that
   // a flood of data cannot hide a bus-off.
   tracker_.apply(frame);
+  if (!frame.is_error() && tracker_.state() == BusState::kBusOff) return;  // off the bus
   if (!passes_filters(std::span<const CanFilter>(filters_.data(), filter_count_), frame)) {
     return;
   }

@@ -59,6 +59,10 @@
 //                      out of (disengaging) or into (synchronising, engaging) a gear.
 //   DRV_DriverControls from the DriverControls given.
 //
+// Faults (VehicleFaults): the message faults act on the frames as sent; a stuck or slow
+// clutch, a stuck gear actuator or one that fails to engage act on the commands the plant
+// gets; the speed sensor faults act on the readings.
+//
 // Deterministic: the same calls give the same inputs and frames bit for bit (sensor noise
 // comes from the seed). Host code: allocates, throws std::invalid_argument on bad options
 // or faults. Not thread-safe.
@@ -214,7 +218,11 @@ class VehicleCanAdapter {
 
   double measured_clutch_nm_ = 0.0;  // last reported by the plant (initial condition first)
   double stuck_clutch_nm_ = 0.0;     // the capacity a stuck actuator keeps
-  int last_engaged_gear_ = 0;        // the gear being left while disengaging
+  double slow_clutch_nm_ = 0.0;      // the command through a slow actuator's slew limit
+  std::int64_t last_transmit_ns_ = 0;
+  int reported_gear_ = 0;      // the gear engaged in the last sensors transmit() saw (0: none)
+  int stuck_gear_ = 0;         // the gear a stuck actuator keeps
+  int last_engaged_gear_ = 0;  // the gear being left while disengaging
 
   TxChannels tx_;
   std::multimap<std::int64_t, hal::CanFrame> delayed_;  // by release time, FIFO among equals

@@ -15,6 +15,10 @@ struct MessageFaults {
   std::uint32_t delay_ms = 0;         // sent this much later than due, with the old content
   bool freeze_alive_counter = false;  // the counter stops: every frame repeats the last one
   bool corrupt_crc = false;           // CRC8 byte inverted after protection
+  // One signal sent beyond its DBC range, E2E-correct (its raw field at the raw maximum):
+  // CLU_ClutchStatus capacity 819 N m, ECU_EngineStatus pedal 102.3 %, DRV_DriverControls
+  // brake 204.75 bar. The other messages have no raw value outside their range.
+  bool out_of_range = false;
 };
 
 enum class SpeedSensor : std::uint8_t {
@@ -28,6 +32,7 @@ inline constexpr std::size_t kSpeedSensorCount = 4;
 struct SpeedSensorFault {
   bool stuck = false;      // reports the value it read when it stuck, quality still Valid
   double noise_rpm = 0.0;  // standard deviation of zero-mean Gaussian noise (seeded), >= 0
+  double gain = 1.0;       // reads gain x speed (a wrong tooth count, a slipping wheel); > 0
 };
 
 struct VehicleFaults {
@@ -39,6 +44,20 @@ struct VehicleFaults {
   // A stuck actuator says so (state Fault, ClutchFaultActive, code Stuck); false: it
   // reports as if it were healthy, and only the measured capacity betrays it.
   bool clutch_stuck_reported = true;
+  // A slow clutch actuator: the capacity command reaches the clutch through this slew
+  // limit (N m/s); 0: healthy. Reported as healthy (the measured capacity betrays it).
+  double clutch_slew_limit_nm_s = 0.0;
+  // The gear actuator no longer moves the selector fork: the gear engaged (or neutral) at
+  // the moment stays, whatever the commands; reported as healthy.
+  bool gear_stuck = false;
+  // The gear actuator disengages but cannot engage a gear (synchroniser or fork broken):
+  // from neutral it stays in neutral; reported as healthy.
+  bool gear_fails_to_engage = false;
+  // GEA_GearStatus reports two positions at once: a gear engaged and GearNeutral set.
+  bool gear_reports_two_gears = false;
+  // DRV_DriverControls reports this SelectorPosition value (0..7, the DBC's table)
+  // instead of the driver's; -1: the driver's.
+  int selector_override = -1;
   // The ECU neither obeys nor acknowledges TCU_EngineRequest (TorqueInterventionActive 0).
   bool ecu_ignores_torque_requests = false;
   std::array<SpeedSensorFault, kSpeedSensorCount> speed_sensors{};

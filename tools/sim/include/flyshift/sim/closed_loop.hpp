@@ -67,6 +67,15 @@ struct ClosedLoopHooks {
   std::function<void(bool in_step)> around_tcu_step;
   // Before every step: fault injection on the vehicle side.
   std::function<void(std::int64_t now_ns, plant::VehicleCanAdapter& vehicle)> before_step;
+  // Before every step: frames other nodes put on the bus (a babbling node), after the
+  // vehicle's; they reach the TCU and the vehicle like any traffic.
+  std::function<void(std::int64_t now_ns, std::vector<hal::CanFrame>& frames)> other_nodes;
+  // Before every step: error frames the TCU's own CAN controller reports (bus-off, restart;
+  // hal::can_error). While it is bus-off the TCU neither sends nor receives.
+  std::function<void(std::int64_t now_ns, std::vector<hal::CanFrame>& error_frames)> tcu_controller;
+  // Before every step: true power-cycles the TCU (configure() again: Init, all state lost)
+  // while the car goes on as it is.
+  std::function<bool(std::int64_t now_ns)> reset_tcu;
 };
 
 [[nodiscard]] ClosedLoopResult run_closed_loop(const scenario::Scenario& scenario,

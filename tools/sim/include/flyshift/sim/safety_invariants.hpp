@@ -54,6 +54,8 @@ class SafetyInvariants {
 
   // A frame the TCU received at now_ns.
   void delivered(const hal::CanFrame& frame, std::int64_t now_ns);
+  // The TCU was restarted (power cycle) at now_ns: its TX schedule starts again from there.
+  void restarted(std::int64_t now_ns);
   // After the TCU's step at now_ns, with what it sent in that step.
   void check(std::int64_t now_ns, std::span<const hal::CanFrame> sent,
              const firmware::TcuDiagnostics<double>& diagnostics, const model::PlantOutput& plant);
