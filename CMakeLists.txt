@@ -9,6 +9,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(FLYSHIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FLYSHIFT_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(FLYSHIFT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# The libFuzzer configuration (clang; tests/fuzz builds it as an ExternalProject of the dev
+# build): every target gets -fsanitize=fuzzer-no-link, tests/fuzz adds the fuzz programs.
+option(FLYSHIFT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FlyshiftFlags)
@@ -22,7 +25,9 @@ add_subdirectory(tools)
 add_subdirectory(can_dbc)
 add_subdirectory(firmware)
 
-if(FLYSHIFT_BUILD_TESTS)
+if(FLYSHIFT_FUZZ)
+  add_subdirectory(tests/fuzz)
+elseif(FLYSHIFT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()

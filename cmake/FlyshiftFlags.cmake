@@ -20,3 +20,7 @@ if(FLYSHIFT_SANITIZE)
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+
+if(FLYSHIFT_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()

@@ -24,6 +24,14 @@ TEST(DbcGeneratedCodec, ConstantsComeFromTheDbc) {
   static_assert(hil::HIL_Tick::kFrameId == 0x010U);
   static_assert(kMessages.size() == 15U);
   static_assert(hil::kMessages.size() == 4U);
+  // The type list names the same messages, in the same order.
+  static_assert(MessageTypes::kSize == kMessages.size());
+  static_assert(hil::MessageTypes::kSize == hil::kMessages.size());
+  constexpr auto ids = []<typename... M>(MessageList<M...>) {
+    return std::array<std::uint32_t, sizeof...(M)>{M::kFrameId...};
+  }(MessageTypes{});
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    EXPECT_EQ(ids[k], kMessages[k].frame_id) << k;
   EXPECT_EQ(ECU_EngineData::kName, "ECU_EngineData");
 }
 

@@ -835,7 +835,16 @@ class Generator {
       out_ << "    {" << name << "::kFrameId, " << name << "::kIsExtended, " << name
            << "::kLengthBytes, " << name << "::kCycleTime_ms},\n";
     }
-    out_ << "}};\n// NOLINTEND(readability-identifier-naming)\n\n";
+    out_ << "}};\n";
+    // The same messages as types, so that code can visit each one's codec (fuzzers, tests).
+    out_ << "using MessageTypes = ::flyshift::can::MessageList<";
+    bool first = true;
+    for (const Message& message : database_.messages) {
+      if (message.name == "VECTOR__INDEPENDENT_SIG_MSG") continue;
+      out_ << (first ? "" : ", ") << identifier(message.name);
+      first = false;
+    }
+    out_ << ">;\n// NOLINTEND(readability-identifier-naming)\n\n";
   }
 
   [[nodiscard]] std::size_t count_messages() const {

@@ -268,6 +268,13 @@ constexpr std::uint8_t alive_counter_delta(std::uint8_t previous, std::uint8_t c
   return static_cast<std::uint8_t>((current - previous) & 0x0FU);
 }
 
+// The generated messages as a type list (the generated `MessageTypes`), to visit each
+// message's codec at compile time: `[]<typename... M>(MessageList<M...>) { (f<M>(), ...); }`.
+template <typename... Messages>
+struct MessageList {
+  static constexpr std::size_t kSize = sizeof...(Messages);
+};
+
 // Static facts about a message, for dispatch tables.
 struct MessageInfo {
   std::uint32_t frame_id;

@@ -5,7 +5,13 @@
 // Alive counter: a counter equal to the last accepted one is a repeated frame (rejected); a
 // step of 1 to kMaxCounterDelta is accepted (up to kMaxCounterDelta - 1 frames lost in
 // between); a larger step is a wrong sequence: rejected, and the counter taken as the new
-// reference, so the next frame in sequence is accepted again (re-synchronisation).
+// reference, so the next frame in sequence is accepted again
+// (re-synchronisation).
+//
+// Timestamps (CanFrame::timestamp_ns, 0 when unknown): a frame stamped after the step's time
+// is not believed (from the future); a frame stamped before the last accepted one, or more
+// than the timeout (three cycles) before the step, is a replayed or delayed copy and is
+// ignored (replayed) before its counter is looked at, so it cannot re-synchronise it.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +31,7 @@ enum class RxVerdict : std::uint8_t {
   repeated_counter,
   wrong_sequence,
   from_the_future,  // timestamp ahead of the step's time: not believed
+  replayed,         // timestamp before the last accepted frame's, or older than the timeout
   malformed,        // RTR, error, FD or extended frame with a contract id
   out_of_range,     // intact (E2E good) but a signal outside its DBC range: content refused
 };
@@ -36,6 +43,7 @@ struct RxCounters {
   std::uint32_t repeated_counter = 0;
   std::uint32_t wrong_sequence = 0;
   std::uint32_t from_the_future = 0;
+  std::uint32_t replayed = 0;
   std::uint32_t malformed = 0;
   std::uint32_t out_of_range = 0;
   std::uint32_t timeouts = 0;  // transitions into timed-out
@@ -54,6 +62,7 @@ class RxSupervisor {
     timed_out_ = false;
     fresh_ = false;
     last_ns_ = now_ns;
+    last_frame_ns_ = 0;
   }
 
   // Checks one frame of Message: length, CRC, alive counter, timestamp. `in_range`: every
@@ -70,6 +79,7 @@ class RxSupervisor {
       received_once_ = true;
       fresh_ = true;
       last_ns_ = now_ns;
+      if (frame.timestamp_ns != 0) last_frame_ns_ = frame.timestamp_ns;
       if (timed_out_) timed_out_ = false;
     }
     return verdict;
@@ -101,6 +111,10 @@ class RxSupervisor {
     }
     if (frame.length != Message::kLengthBytes) return RxVerdict::wrong_length;
     if (frame.timestamp_ns > now_ns) return RxVerdict::from_the_future;
+    if (frame.timestamp_ns != 0 &&
+        (frame.timestamp_ns < last_frame_ns_ || now_ns - frame.timestamp_ns > timeout_ns_)) {
+      return RxVerdict::replayed;
+    }
     if (!protected_) return RxVerdict::accepted;
     const std::span<const std::uint8_t> payload = frame.payload();
     if (!Message::e2e_crc_ok(payload)) return RxVerdict::bad_crc;
@@ -139,6 +153,9 @@ class RxSupervisor {
       case RxVerdict::from_the_future:
         ++counters_.from_the_future;
         break;
+      case RxVerdict::replayed:
+        ++counters_.replayed;
+        break;
       case RxVerdict::malformed:
         ++counters_.malformed;
         break;
@@ -151,6 +168,7 @@ class RxSupervisor {
   std::int64_t timeout_ns_ = 0;
   std::int64_t started_ns_ = 0;
   std::int64_t last_ns_ = 0;
+  std::int64_t last_frame_ns_ = 0;  // timestamp of the last accepted frame (0: none known)
   bool protected_ = true;
   bool received_once_ = false;
   bool timed_out_ = false;

@@ -45,7 +45,7 @@ namespace flyshift::plant::hil {
 class WireInvariants {
  public:
   WireInvariants(sim::InvariantLimits limits, bool judge_tx_timing)
-      : invariants_(limits), judge_tx_timing_(judge_tx_timing) {}
+      : invariants_(limits, sim::InvariantView::wire), judge_tx_timing_(judge_tx_timing) {}
 
   // One control step: the frames delivered to the TCU, the TCU frames of the step, the
   // plant after it, and whether a good TCU_Status (mode `reported_mode`) was among them.
