@@ -57,6 +57,39 @@ def main():
     expect("generate from garbage", result, 1, "no header written")
     if os.path.exists(header) or os.path.exists(header + ".tmp"):
         failures.append("generate from garbage left %s behind" % header)
+    # The catalogue: (name, file contents, arguments after the file, exit, stderr fragments).
+    truncated = open(args.dbc, "rb").read()[:2000]
+    catalogue = [
+        ("empty file", b"", ["--strict"], 1, ["empty.dbc: error: the file is empty"]),
+        ("blank file", b"\n  \r\n\t\n", ["--strict"], 1, ["the file is empty"]),
+        ("binary garbage", bytes(range(256)), ["--strict"], 1,
+         ["binary.dbc:1:1: error: NUL byte: a binary or UTF-16 file"]),
+        ("UTF-16", "BU_: A\n".encode("utf-16-le"), ["--strict"], 1,
+         ["utf16.dbc:1:2: error: NUL byte"]),
+        ("truncated", truncated, ["--strict"], 1, ["truncated.dbc:", "found end of file"]),
+        ("absurd id", b"BU_: A\nBO_ 99999999999 M: 8 A\n", ["--strict"], 1,
+         ["absurd_id.dbc:2:5: error: a message id out of range: 99999999999"]),
+        ("absurd length", b"BU_: A\nBO_ 1 M: 4096 A\n", ["--strict"], 1, ["absurd_length.dbc:2:"]),
+    ]
+    for name, contents, extra, code, fragments in catalogue:
+        path = os.path.join(args.work, name.replace(" ", "_").replace("-", "") .lower() + ".dbc")
+        with open(path, "wb") as out:
+            out.write(contents)
+        expect(name, run(args.tool, "check", path, *extra), code, *fragments)
+        # generate from it must not touch an earlier header of the same name
+        earlier = path + ".hpp"
+        with open(earlier, "w") as out:
+            out.write("// earlier header\n")
+        expect(name + " (generate)", run(args.tool, "generate", path, "--out", earlier, "--strict"),
+               1, "no header written")
+        with open(earlier) as kept:
+            if kept.read() != "// earlier header\n":
+                failures.append("%s: generate changed the earlier %s" % (name, earlier))
+        if os.path.exists(earlier + ".tmp"):
+            failures.append("%s: generate left %s.tmp behind" % (name, earlier))
+    for bitrate in ["abc", "1e400", "0", "nan"]:
+        expect("bitrate " + bitrate, run(args.tool, "busload", args.dbc, "--bitrate", bitrate), 2,
+               "--bitrate: '%s' is not a positive, finite number of bit/s" % bitrate)
     for failure in failures:
         print("FAIL", failure)
     print("%d failures" % len(failures))

@@ -7,6 +7,7 @@ gtest_discover_tests(flyshift-test-sim TEST_PREFIX "sim." PROPERTIES LABELS unit
 # The command-line tool itself, fed bad input.
 add_executable(flyshift-test-sim-cli test_cli_bad_input.cpp)
 target_link_libraries(flyshift-test-sim-cli PRIVATE GTest::gtest_main flyshift::warnings)
+target_include_directories(flyshift-test-sim-cli PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(flyshift-test-sim-cli PRIVATE
   FLYSHIFT_SIM_EXE="$<TARGET_FILE:flyshift-sim>"
   FLYSHIFT_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../tools/sim/scenarios")

@@ -1,37 +1,25 @@
 // flyshift-sim as a user runs it: bad input gives one located message, a non-zero exit,
 // no partial CSV, and an earlier output file survives.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "support/run_command.hpp"
+
+namespace flyshift {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using test_support::CommandResult;
 
 CommandResult run(const std::string& arguments) {
-  const std::string command = std::string(FLYSHIFT_SIM_EXE) + " " + arguments + " 2>&1";
-  CommandResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    result.output += buffer.data();
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return test_support::run_command(FLYSHIFT_SIM_EXE, arguments);
 }
 
 class SimCli : public ::testing::Test {
@@ -121,15 +109,22 @@ TEST_F(SimCli, BadScenariosAreLocatedAndLeaveNoOutput) {
   };
   for (const BadCase& c : cases) {
     const std::string scenario = write(std::string(c.name) + ".toml", c.text);
-    const std::string out = (dir_ / (std::string(c.name) + ".csv")).string();
-    const CommandResult r = run("open-loop " + scenario + " --out " + out);
+    const std::string fresh = (dir_ / (std::string(c.name) + ".csv")).string();
+    const CommandResult r = run("open-loop " + scenario + " --out " + fresh);
     EXPECT_NE(r.exit_code, 0) << c.name;
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.name << ": " << r.output;
     EXPECT_NE(r.output.find("error"), std::string::npos) << c.name;
-    EXPECT_FALSE(fs::exists(out)) << c.name;
+    EXPECT_FALSE(fs::exists(fresh)) << c.name;
+    // An earlier output of the same name survives the failed run unchanged.
+    const std::string earlier = write(std::string(c.name) + "-earlier.csv", "earlier results\n");
+    EXPECT_NE(run("open-loop " + scenario + " --out " + earlier).exit_code, 0) << c.name;
+    std::ifstream previous(earlier);
+    std::stringstream content;
+    content << previous.rdbuf();
+    EXPECT_EQ(content.str(), "earlier results\n") << c.name;
   }
-  // Only the scenario files remain: no partial or temporary output.
-  EXPECT_EQ(files_in_dir(), std::size(cases));
+  // Only the scenario files and the earlier outputs remain: no partial or temporary output.
+  EXPECT_EQ(files_in_dir(), 2 * std::size(cases));
 }
 
 TEST_F(SimCli, FailedRunKeepsAnEarlierOutputFile) {
@@ -190,3 +185,4 @@ TEST_F(SimCli, FlagsOverrideTheScenario) {
 }
 
 }  // namespace
+}  // namespace flyshift

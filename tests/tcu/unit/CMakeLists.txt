@@ -22,6 +22,7 @@ gtest_discover_tests(flyshift-test-tcu-sil-calibration TEST_PREFIX "tcu.")
 # The program itself, fed bad input.
 add_executable(flyshift-test-tcu-cli cli_test.cpp)
 target_link_libraries(flyshift-test-tcu-cli PRIVATE flyshift::warnings GTest::gtest_main)
+target_include_directories(flyshift-test-tcu-cli PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(flyshift-test-tcu-cli PRIVATE
   FLYSHIFT_TCU_EXE="$<TARGET_FILE:flyshift-tcu>"
   FLYSHIFT_TCU_DEFAULT_CALIBRATION="${FLYSHIFT_TCU_DEFAULT_CALIBRATION}")

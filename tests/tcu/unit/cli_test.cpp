@@ -2,35 +2,23 @@
 // an interface that is not there. Each gives one clear message and its exit status
 // (2: the interface, 3: the calibration, 1: inconsistent options; CLI11's own otherwise).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "support/run_command.hpp"
+
+namespace flyshift {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using test_support::CommandResult;
 
 CommandResult run(const std::string& arguments) {
-  const std::string command = std::string(FLYSHIFT_TCU_EXE) + " " + arguments + " 2>&1";
-  CommandResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    result.output += buffer.data();
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return test_support::run_command(FLYSHIFT_TCU_EXE, arguments);
 }
 
 bool contains(const std::string& text, const std::string& part) {
@@ -180,3 +168,4 @@ TEST_F(TcuCli, ABadInterfaceNameIsAClearErrorWithTwo) {
 }
 
 }  // namespace
+}  // namespace flyshift

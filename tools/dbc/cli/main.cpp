@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -335,7 +337,17 @@ int main(int argc, char** argv) {
   double bitrate = 500000.0;
   auto* busload = app.add_subcommand("busload", "worst-case bus load of the cyclic messages");
   busload->add_option("FILE", file, "DBC file")->required();
-  busload->add_option("--bitrate", bitrate, "bit rate in bit/s")->check(CLI::PositiveNumber);
+  busload->add_option("--bitrate", bitrate, "bit rate in bit/s")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double value = std::strtod(text.c_str(), &end);
+            if (end == text.c_str() || *end != '\0' || !std::isfinite(value) || value <= 0.0) {
+              return "'" + text + "' is not a positive, finite number of bit/s";
+            }
+            return {};
+          },
+          "BIT/S"));
   busload->add_flag("--strict", strict, "parse in strict mode");
 
   std::string log_path;

@@ -955,6 +955,26 @@ ParseResult parse_dbc(std::string_view file_bytes, ParseMode mode) {
         Diagnostic{severity, {}, "encoding", "input is not UTF-8; read as Windows-1252"});
     if (mode == ParseMode::strict) result.ok = false;
   }
+  // Inputs that are no DBC at all say so, instead of a syntax error or an empty database.
+  const Severity severity = mode == ParseMode::strict ? Severity::error : Severity::warning;
+  if (const std::size_t nul = file_bytes.find('\0'); nul != std::string_view::npos) {
+    const std::string_view before = file_bytes.substr(0, nul);
+    const auto line =
+        static_cast<std::uint32_t>(1 + std::count(before.begin(), before.end(), '\n'));
+    const std::size_t line_start = before.rfind('\n');
+    const auto column = static_cast<std::uint32_t>(
+        line_start == std::string_view::npos ? nul + 1 : nul - line_start);
+    result.diagnostics.insert(result.diagnostics.begin(),
+                              Diagnostic{severity,
+                                         {line, column},
+                                         "encoding",
+                                         "NUL byte: a binary or UTF-16 file, not DBC text"});
+    if (mode == ParseMode::strict) result.ok = false;
+  } else if (file_bytes.find_first_not_of(" \t\r\n") == std::string_view::npos) {
+    result.diagnostics.insert(result.diagnostics.begin(),
+                              Diagnostic{severity, {}, "empty", "the file is empty"});
+    if (mode == ParseMode::strict) result.ok = false;
+  }
   return result;
 }
 
