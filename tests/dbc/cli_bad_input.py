@@ -60,10 +60,10 @@ def main():
     # The catalogue: (name, file contents, arguments after the file, exit, stderr fragments).
     truncated = open(args.dbc, "rb").read()[:2000]
     catalogue = [
-        ("empty file", b"", ["--strict"], 1, ["empty.dbc: error: the file is empty"]),
+        ("empty file", b"", ["--strict"], 1, ["empty_file.dbc: error: the file is empty"]),
         ("blank file", b"\n  \r\n\t\n", ["--strict"], 1, ["the file is empty"]),
         ("binary garbage", bytes(range(256)), ["--strict"], 1,
-         ["binary.dbc:1:1: error: NUL byte: a binary or UTF-16 file"]),
+         ["binary_garbage.dbc:1:1: error: NUL byte: a binary or UTF-16 file"]),
         ("UTF-16", "BU_: A\n".encode("utf-16-le"), ["--strict"], 1,
          ["utf16.dbc:1:2: error: NUL byte"]),
         ("truncated", truncated, ["--strict"], 1, ["truncated.dbc:", "found end of file"]),
