@@ -321,8 +321,9 @@ void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
   slip_start_rad_s_ = slip_of(in, out_.to_gear);
   engage_duration_s_ =
       c_.strategy == ShiftStrategy::comfort ? c_.comfort_engage_time_s : c_.engage_time_s;
-  // Time the closing with the observer's prediction: the profile's initial slip rate
-  // (2 s0 / T) must be reachable with about 70 % of the hold capacity.
+  // Time the closing with the observer's prediction: the profile's steepest slip rate
+  // (1.5 s0 / T at mid-way, see step_clutch_engage) must be reachable with about 70 % of the
+  // hold capacity.
   Scalar w_e_dot_0{};
   Scalar w_l_dot_0{};
   Scalar w_e_dot_1{};
@@ -340,9 +341,29 @@ void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
   const Scalar reachable_rate =
       -(a + b * sign * usable) * sign;  // slip decay rate, > 0 if reachable
   if (Scalar{} < reachable_rate) {
-    const Scalar needed = from_double<Scalar>(2.0) * abs_of(slip_start_rad_s_) / reachable_rate;
+    const Scalar needed = from_double<Scalar>(1.875) * abs_of(slip_start_rad_s_) / reachable_rate;
     engage_duration_s_ = max_of(engage_duration_s_, min_of(needed, c_.clutch_engage_timeout_s));
   }
+  // The profile starts at the slip's present rate, predicted with the present capacity (so
+  // the first command is the capacity the clutch has: no step), limited to twice the mean
+  // closing rate either way.
+  const Scalar abs_s0 = max_of(abs_of(slip_start_rad_s_), from_double<Scalar>(0.1));
+  const Scalar rate_now = a + b * sign * in.clutch_capacity_nm;
+  const Scalar limit = from_double<Scalar>(2.0) * abs_s0;
+  start_rate_term_rad_s_ = clamp_of(rate_now * engage_duration_s_, -limit, limit);
+  // It aims a little beyond synchronism, at -overshoot d, so that the slip crosses zero (the
+  // clutch locks only when it does) at the calibrated lock-up slip rate r. Near p = 1 the
+  // profile is 10 s_e q^3 (q = 1 - p, s_e = s0 + d + 0.4 v0 T, see step_clutch_engage), so it
+  // crosses where q^3 = d / (10 s_e), at the rate 30 s_e q^2 / T:
+  // d = 10 s_e (r T / (30 s_e))^(3/2), with s_e ~ s0 + 0.4 v0 T (d is a fraction of an rpm).
+  const Scalar r_lock = c_.lockup_slip_rate_rpm_s * from_double<Scalar>(kRadSPerRpm);
+  const Scalar s_e =
+      max_of(abs_of(slip_start_rad_s_ + from_double<Scalar>(0.4) * start_rate_term_rad_s_),
+             from_double<Scalar>(0.1));
+  const Scalar x = min_of(r_lock * engage_duration_s_ / (from_double<Scalar>(30.0) * s_e),
+                          from_double<Scalar>(0.5));
+  lockup_overshoot_rad_s_ = sign * from_double<Scalar>(10.0) * s_e * x * sqrt_of(x);
+  slip_error_integral_ = Scalar{};
   restore_from_nm_ = handshake_.state() == HandshakeState::active ? request_nm_ : in.T_driver_nm;
   enter(ShiftPhase::clutch_engage);
 }
@@ -355,12 +376,43 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   const Scalar one = from_double<Scalar>(1.0);
   const Scalar tau = observer.gear_ratio(out_.to_gear);
   const Scalar progress = clamp_of(phase_time_s_ / engage_duration_s_, Scalar{}, one);
-  const Scalar remaining = one - progress;
-  const Scalar s_ref = slip_start_rad_s_ * remaining * remaining;
-  const Scalar s_ref_dot =
-      -from_double<Scalar>(2.0) * slip_start_rad_s_ * remaining / engage_duration_s_;
+  // A quintic from the slip s0 and its rate v0 at the start to -overshoot d at rest:
+  // s(p) = -d + (s0 + d) h(p) + v0 T g(p), with h(p) = 1 - p^3 (10 - 15 p + 6 p^2) and
+  // g(p) = p (1 + 3 p) (1 - p)^3. The first derivative starts at v0 (the clutch torque
+  // continues from what it was, no step) with zero curvature, and first and second
+  // derivatives vanish at the end: the clutch torque settles on the locking torque with zero
+  // slope, and the slip's derivative vanishes with the slip (lock-up without lurch; a zero
+  // end slope also leaves nothing for the actuator's lag to smear). The small overshoot makes
+  // the slip cross zero, at the calibrated rate, so the clutch locks.
+  const Scalar span = slip_start_rad_s_ + lockup_overshoot_rad_s_;
+  const Scalar v0T = start_rate_term_rad_s_;
+  const Scalar p2 = progress * progress;
+  const Scalar q = one - progress;
+  const Scalar h = one - p2 * progress *
+                             (from_double<Scalar>(10.0) - from_double<Scalar>(15.0) * progress +
+                              from_double<Scalar>(6.0) * p2);
+  const Scalar g = progress * (one + from_double<Scalar>(3.0) * progress) * q * q * q;
+  const Scalar s_ref = span * h + v0T * g - lockup_overshoot_rad_s_;
+  // The rate is read one actuator time constant ahead: the capacity lags its command by
+  // that much, so the command leads the profile and the clutch delivers it on time.
+  // h' = -30 p^2 (1 - p)^2, g' = (1 - p)^2 (1 + 2 p - 15 p^2).
+  const Scalar ahead = clamp_of(
+      (phase_time_s_ + c_.clutch_actuator_time_constant_s) / engage_duration_s_, Scalar{}, one);
+  const Scalar q_ahead = one - ahead;
+  const Scalar h_dot = -from_double<Scalar>(30.0) * ahead * ahead * q_ahead * q_ahead;
+  const Scalar g_dot =
+      q_ahead * q_ahead *
+      (one + from_double<Scalar>(2.0) * ahead - from_double<Scalar>(15.0) * ahead * ahead);
+  const Scalar s_ref_dot = (span * h_dot + v0T * g_dot) / engage_duration_s_;
   const Scalar slip = slip_of(in, out_.to_gear);
-  const Scalar wanted_slip_dot = s_ref_dot + c_.slip_gain_1_s * (s_ref - slip);
+  // PI on the slip: the model behind the feed-forward (the observer's prediction) is off by a
+  // few rad/s^2, which a proportional loop alone turns into a standing slip offset that never
+  // reaches synchronism. Integral gain k^2 / 4: the error dynamics' two poles at -k / 2.
+  const Scalar slip_error = s_ref - slip;
+  slip_error_integral_ += slip_error * c_.step_s;
+  const Scalar wanted_slip_dot =
+      s_ref_dot + c_.slip_gain_1_s * slip_error +
+      from_double<Scalar>(0.25) * c_.slip_gain_1_s * c_.slip_gain_1_s * slip_error_integral_;
   // The engine: the speed-control strategies hand the torque back to the driver over the
   // engagement; max_power never took it.
   if (handshake_.state() == HandshakeState::active ||
@@ -380,13 +432,28 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   const Scalar b = (w_e_dot_1 - tau * w_l_dot_1) - a;  // < 0: clutch torque reduces the slip
   const Scalar T_cl = b < Scalar{} ? (wanted_slip_dot - a) / b : Scalar{};
   // The clutch transmits its capacity in the direction of the slip: a torque of the other
-  // sign is out of its reach.
-  const Scalar capacity = slip < Scalar{} ? -T_cl : T_cl;
+  // sign is out of its reach. Within the sensors' resolution of synchronism the slip's sign
+  // is noise: the direction is then the one the engagement started with.
+  const Scalar sync_slip = c_.synchronised_slip_rpm * from_double<Scalar>(kRadSPerRpm);
+  const bool synchronised = abs_of(slip) < sync_slip;
+  const Scalar direction = synchronised ? slip_start_rad_s_ : slip;
+  const Scalar capacity = direction < Scalar{} ? -T_cl : T_cl;
   set_capacity(max_of(capacity, Scalar{}));
   const Scalar lockup_slip = c_.lockup_slip_rpm * from_double<Scalar>(kRadSPerRpm);
-  if (abs_of(slip) < lockup_slip && (abs_of(s_ref) < lockup_slip || !(progress < one))) {
-    // Lock-up: the torque that keeps the slip at zero, with a margin, then the ramp to hold.
-    const Scalar T_lock = b < Scalar{} ? -a / b : out_.clutch_capacity_nm;
+  // Synchronous within the sensors' resolution with the capacity to hold: the clutch has
+  // locked (at the profile's
+  // crossing, at the calibrated rate, or a little early: the overshoot is of the order of the
+  // resolution). The capacity then rises to the holding torque with a margin and ramps to
+  // hold; a locked clutch transmits what holds it, whatever its capacity, so this does not
+  // jerk the car. Only a slip the loop has not closed within a settling time after the
+  // profile (3 / slip_gain) is locked from further out, still below lockup_slip.
+  const Scalar T_lock = b < Scalar{} ? -a / b : out_.clutch_capacity_nm;
+  const bool settled_late =
+      engage_duration_s_ + from_double<Scalar>(3.0) / c_.slip_gain_1_s < phase_time_s_;
+  // Synchronism is a lock only with the capacity to hold it: an open clutch that the engine
+  // sweeps through zero slip (a down shift's speed control) is not locked.
+  const bool can_hold = !(in.clutch_capacity_nm < abs_of(T_lock));
+  if ((synchronised && can_hold) || (abs_of(slip) < lockup_slip && settled_late)) {
     out_.clutch_capacity_nm =
         clamp_of(max_of(out_.clutch_capacity_nm, c_.lockup_margin * abs_of(T_lock)), Scalar{},
                  c_.clutch_hold_capacity_nm);

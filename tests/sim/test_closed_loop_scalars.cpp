@@ -77,6 +77,8 @@ struct Shadow {
   double max_w_f_error_pct = 0.0;
   double max_grade_error = 0.0;
   double max_capacity_error_nm = 0.0;
+  std::int64_t max_capacity_error_at_ns = 0;
+  int max_capacity_error_phase = 0;
 
   void step(const StepView& view, std::vector<hal::CanFrame>& scratch) {
     scratch.resize(firmware::kMaxTxFramesPerStep);
@@ -99,9 +101,13 @@ struct Shadow {
         std::abs(firmware::to_double(d.estimates.grade_pct) - reference.estimates.grade_pct));
     // Compared while both are in the same phase (a decision a step apart is allowed above).
     if (d.sequencer.phase == reference.sequencer.phase) {
-      max_capacity_error_nm = std::max(
-          max_capacity_error_nm, std::abs(firmware::to_double(d.sequencer.clutch_capacity_nm) -
-                                          reference.sequencer.clutch_capacity_nm));
+      const double error = std::abs(firmware::to_double(d.sequencer.clutch_capacity_nm) -
+                                    reference.sequencer.clutch_capacity_nm);
+      if (error > max_capacity_error_nm) {
+        max_capacity_error_nm = error;
+        max_capacity_error_at_ns = view.now_ns;
+        max_capacity_error_phase = static_cast<int>(reference.sequencer.phase);
+      }
     }
   }
 };
@@ -151,6 +157,10 @@ void compare_on(const std::string& file, bool baseline) {
     const double w_f = f ? as_float.max_w_f_error_pct : as_fixed.max_w_f_error_pct;
     const double grade = f ? as_float.max_grade_error : as_fixed.max_grade_error;
     const double capacity = f ? as_float.max_capacity_error_nm : as_fixed.max_capacity_error_nm;
+    const double capacity_at_s = 1e-9 * static_cast<double>(f ? as_float.max_capacity_error_at_ns
+                                                              : as_fixed.max_capacity_error_at_ns);
+    const int capacity_phase =
+        f ? as_float.max_capacity_error_phase : as_fixed.max_capacity_error_phase;
     if (!baseline) {
       EXPECT_LT(w_f, 0.2) << name;
     }
@@ -158,8 +168,9 @@ void compare_on(const std::string& file, bool baseline) {
     EXPECT_LT(capacity, 2.0) << name;
     std::printf(
         "[ %s %s%s ] max errors vs double: w_f %.4f %%, grade %.4f %%-points, clutch command %.3f "
-        "N m\n",
-        file.c_str(), name, baseline ? " baseline" : "", w_f, grade, capacity);
+        "N m (at %.3f s, phase %d)\n",
+        file.c_str(), name, baseline ? " baseline" : "", w_f, grade, capacity, capacity_at_s,
+        capacity_phase);
   }
 }
 

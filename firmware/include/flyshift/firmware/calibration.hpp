@@ -113,6 +113,13 @@ struct Calibration {
   Scalar engage_time_s = from_double<Scalar>(0.45);    // slip -> 0 profile duration
   Scalar lockup_slip_rpm = from_double<Scalar>(25.0);  // lock-up allowed below
   Scalar lockup_margin = from_double<Scalar>(1.3);     // capacity / lock torque
+  // The slip's rate as it crosses zero: the torque step at lock-up is this rate over the
+  // slip's sensitivity to clutch torque (about 1.5 rad/s^2 per N m in gear II), 100 rpm/s
+  // ~ 7 N m, against 60 N m when the clutch closed on the last 25 rpm at the apply rate.
+  Scalar lockup_slip_rate_rpm_s = from_double<Scalar>(100.0);
+  // Below this slip the clutch counts as locked and the engagement ends (speed signals resolve
+  // 0.25 rpm; the two sensors' samples are up to a step apart).
+  Scalar synchronised_slip_rpm = from_double<Scalar>(1.0);
   Scalar release_timeout_s = from_double<Scalar>(0.6);
   Scalar neutral_timeout_s = from_double<Scalar>(0.4);
   Scalar gear_engage_timeout_s = from_double<Scalar>(0.8);

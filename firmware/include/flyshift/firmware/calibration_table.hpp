@@ -59,6 +59,8 @@ inline constexpr std::array kCalibrationParameters = {
   P<Scalar>{"engage_time_s", "s", 0.05, 3.0, "slip-to-zero profile duration", &Calibration<Scalar>::engage_time_s},
   P<Scalar>{"lockup_slip_rpm", "rpm", 1.0, 200.0, "lock-up commanded only below this slip", &Calibration<Scalar>::lockup_slip_rpm},
   P<Scalar>{"lockup_margin", "-", 1.0, 3.0, "capacity over lock torque at lock-up", &Calibration<Scalar>::lockup_margin},
+  P<Scalar>{"lockup_slip_rate_rpm_s", "rpm/s", 5.0, 5000.0, "slip rate at which the clutch locks (lurch)", &Calibration<Scalar>::lockup_slip_rate_rpm_s},
+  P<Scalar>{"synchronised_slip_rpm", "rpm", 0.25, 50.0, "slip taken as synchronism (sensor resolution)", &Calibration<Scalar>::synchronised_slip_rpm},
   P<Scalar>{"release_timeout_s", "s", 0.05, 5.0, "phase timeout: clutch release", &Calibration<Scalar>::release_timeout_s},
   P<Scalar>{"neutral_timeout_s", "s", 0.05, 5.0, "phase timeout: to neutral", &Calibration<Scalar>::neutral_timeout_s},
   P<Scalar>{"gear_engage_timeout_s", "s", 0.05, 5.0, "phase timeout: gear engage", &Calibration<Scalar>::gear_engage_timeout_s},

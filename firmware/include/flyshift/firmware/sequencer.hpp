@@ -148,6 +148,9 @@ class ShiftSequencer {
   // Clutch engagement profile.
   Scalar slip_start_rad_s_{};
   Scalar engage_duration_s_{};
+  Scalar lockup_overshoot_rad_s_{};  // the engagement profile's target beyond synchronism
+  Scalar slip_error_integral_{};     // the slip loop's integral state (rad)
+  Scalar start_rate_term_rad_s_{};   // the profile's initial slip rate times its duration
   // Engine request ramp state (torque cut, speed control, restore).
   Scalar request_nm_{};
   Scalar restore_from_nm_{};
