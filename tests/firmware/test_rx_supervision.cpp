@@ -90,6 +90,8 @@ void flip_burst(hal::CanFrame& frame, const std::array<std::size_t, N>& order, s
     const bool flip = k == 0 || k + 1 == length || ((pattern >> (k - 1)) & 1U) != 0;
     if (!flip) continue;
     const std::size_t b = first + k;
+    // Callers keep first + length <= 8 N; said again for GCC 12's -O3 -Warray-bounds.
+    if (b / 8 >= N) return;
     frame.data[order[b / 8]] =
         static_cast<std::uint8_t>(frame.data[order[b / 8]] ^ (0x80U >> (b % 8)));
   }

@@ -202,6 +202,16 @@ TEST(Lockstep, ATimeoutNamesTheTcuMessagesThatDidNotCome) {
       << plant.text;
 }
 
+// The whole file (empty when it is not there yet). Through rdbuf(), not
+// istreambuf_iterator: GCC 12 at -O3 reports a false -Wnull-dereference inside libstdc++'s
+// streambuf for the iterator form.
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  if (in) text << in.rdbuf();
+  return text.str();
+}
+
 // ---- SIGTERM: a clean end with a complete log ------------------------------------------
 
 TEST(Lockstep, SigtermEndsTheRunWithTheReportAndACompleteLog) {
@@ -211,8 +221,7 @@ TEST(Lockstep, SigtermEndsTheRunWithTheReportAndACompleteLog) {
                     hil.path("hil.log"), "--out", hil.path("hil.csv")});
   // Until the log has more than a flush's worth (100 steps) of frames.
   for (int i = 0; i < 600; ++i) {
-    std::ifstream log(hil.path("hil.log"));
-    const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+    const std::string text = read_text(hil.path("hil.log"));
     if (std::count(text.begin(), text.end(), '\n') > 2000) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
@@ -223,8 +232,7 @@ TEST(Lockstep, SigtermEndsTheRunWithTheReportAndACompleteLog) {
       << out.text;
   EXPECT_NE(out.text.find("safety invariants:"), std::string::npos) << out.text;
   // Every line complete: the last step's frames are all there, up to its ack.
-  std::ifstream log(hil.path("hil.log"));
-  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  const std::string text = read_text(hil.path("hil.log"));
   ASSERT_FALSE(text.empty());
   EXPECT_EQ(text.back(), '\n');
   const std::vector<LoggedFrame> frames = load(hil.path("hil.log"));

@@ -45,7 +45,8 @@ flyshift_sources_of(flyshift-tcu tcu_main_sources)
 # SIL's closed loop and its vehicle side (plant model, vehicle CAN adapter, scenario files),
 # for the test that compares lockstep HIL with SIL.
 set(sil_sources)
-foreach(library flyshift_model flyshift_scenario flyshift_plant_can flyshift_sim_core)
+foreach(library flyshift_model flyshift_scenario flyshift_plant_can flyshift_sim_output_invariants
+                flyshift_sim_core)
   flyshift_sources_of(${library} sources)
   list(APPEND sil_sources ${sources})
 endforeach()

@@ -41,15 +41,13 @@ TEST(SilAgreement, LockstepHilGivesSilsFramesBitForBitOnThePapersUpShifts) {
   // SIL: the TCU's frames of every step, and the car's speed.
   std::vector<std::vector<hal::CanFrame>> sil_frames;
   std::vector<double> sil_speed;
+  sim::ClosedLoopHooks hooks;
+  hooks.sink = [&](const sim::StepView& view) {
+    sil_frames.emplace_back(view.sent.begin(), view.sent.end());
+    sil_speed.push_back(view.output.truth.v_m_s);
+  };
   const sim::ClosedLoopResult sil =
-      sim::run_closed_loop(s, configuration.value(), calibration.value(),
-                           {.sink =
-                                [&](const sim::StepView& view) {
-                                  sil_frames.emplace_back(view.sent.begin(), view.sent.end());
-                                  sil_speed.push_back(view.output.truth.v_m_s);
-                                },
-                            .around_tcu_step = {},
-                            .before_step = {}});
+      sim::run_closed_loop(s, configuration.value(), calibration.value(), hooks);
   ASSERT_GE(sil.summary.shifts.size(), 2U) << "the manoeuvre should shift I -> II -> III";
 
   const std::string calibration_file =

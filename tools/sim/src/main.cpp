@@ -194,19 +194,16 @@ int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool b
   long long step = 0;
   const auto every =
       std::max(1LL, std::llround(variant.output_interval_s / calibration.value().step_s));
-  const auto result = flyshift::sim::run_closed_loop(
-      variant, configuration.value(), calibration.value(),
-      {.sink =
-           [&](const flyshift::sim::StepView& view) {
-             if (!candump_path.empty()) {
-               candump.write(view.now_ns, view.received);
-               candump.write(view.now_ns, view.sent);
-             }
-             if (step++ % every == 0)
-               csv.write(view.output, view.inputs, tcu_row(view.diagnostics));
-           },
-       .around_tcu_step = {},
-       .before_step = {}});
+  flyshift::sim::ClosedLoopHooks hooks;
+  hooks.sink = [&](const flyshift::sim::StepView& view) {
+    if (!candump_path.empty()) {
+      candump.write(view.now_ns, view.received);
+      candump.write(view.now_ns, view.sent);
+    }
+    if (step++ % every == 0) csv.write(view.output, view.inputs, tcu_row(view.diagnostics));
+  };
+  const auto result =
+      flyshift::sim::run_closed_loop(variant, configuration.value(), calibration.value(), hooks);
   if (!out_path.empty() && !csv.commit(error)) return fail(error);
   if (!candump_path.empty() && !candump.commit(error)) return fail(error);
   all_safe = all_safe && result.safety.violations == 0;
