@@ -1,4 +1,22 @@
 find_program(CLANG_FORMAT clang-format REQUIRED)
 find_program(CLANG_TIDY clang-tidy REQUIRED)
-add_test(NAME lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-lint.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-set_tests_properties(lint PROPERTIES LABELS "lint" TIMEOUT 1500)
+# One test for the format and one per top-level part for clang-tidy, so that ctest spreads
+# them over the cores next to the other tests, and each has a timeout that means something.
+# COST makes ctest start them first (a fresh build has no timing history).
+add_test(NAME lint.format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-lint.sh format
+                                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(lint.format PROPERTIES LABELS "lint" TIMEOUT 300)
+foreach(part firmware hal model tools/dbc tools/sim tools/plant tools/scenario)
+  if(NOT IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${part})
+    continue()
+  endif()
+  string(REPLACE "/" "." name ${part})
+  add_test(NAME lint.tidy.${name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-lint.sh tidy
+                                          ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${part})
+  set_tests_properties(lint.tidy.${name} PROPERTIES LABELS "lint" TIMEOUT 1200 COST 1000)
+endforeach()
+# Everything under tools/ that the parts above do not cover (new tools get tidied too).
+add_test(NAME lint.tidy.tools.other
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-lint.sh tidy ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR} tools --exclude tools/dbc tools/sim tools/plant tools/scenario)
+set_tests_properties(lint.tidy.tools.other PROPERTIES LABELS "lint" TIMEOUT 1200 COST 1000)
