@@ -20,6 +20,17 @@ void FatObserver<Scalar>::configure(const Calibration<Scalar>& calibration) {
   k_f_ = calibration.has_planetary ? calibration.k_f_n_m_s2 : Scalar{};
   road_n_to_nm_ = calibration.wheel_radius_m / calibration.final_drive_ratio;
   grade_force_per_sine_n_ = calibration.mass_kg * from_double<Scalar>(9.81);
+  const Scalar one = from_double<Scalar>(1.0);
+  for (int gear = 0; gear <= kGearCount; ++gear) {
+    GearModel& m = gear_models_[static_cast<std::size_t>(gear)];
+    m.tau = gear_ratio(gear);
+    m.lever = alpha_p * m.tau - alpha_s;
+    m.J_locked = (calibration.J_1_kg_m2 + calibration.J_p_kg_m2) * m.tau * m.tau +
+                 calibration.J_l_kg_m2 + J_f * m.lever * m.lever;
+    m.m11 = d_ + m.tau * m.tau * calibration.J_p_kg_m2;
+    m.inv_det = one / (a_ * m.m11 - cpl_ * cpl_);
+    m.ls_weight = one / (one + m.tau * m.tau);
+  }
   reset();
 }
 
@@ -49,16 +60,14 @@ template <typename Scalar>
 void FatObserver<Scalar>::predict_slipping(Scalar w_e, Scalar w_l, Scalar T_e, Scalar T_cl,
                                            int gear, Scalar& w_e_dot, Scalar& w_l_dot) const {
   // M w' = b (eqs. 11-20) solved in closed form for the 2x2 system.
-  const Scalar tau = gear_ratio(gear);
+  const GearModel& m = model_of(gear);
   const Scalar w_f = c_.alpha_p * w_e - c_.alpha_s * w_l;
   const Scalar L_f = spin_loss_nm(w_f);
   const Scalar T_l = known_road_load_nm(w_l) + estimates_.T_grade_nm;
-  const Scalar m11 = d_ + tau * tau * c_.J_p_kg_m2;
   const Scalar b0 = T_e + estimates_.dT_e_nm - T_cl - c_.alpha_p * L_f;
-  const Scalar b1 = tau * T_cl - T_l + c_.alpha_s * L_f;
-  const Scalar det = a_ * m11 - cpl_ * cpl_;
-  w_e_dot = (m11 * b0 + cpl_ * b1) / det;
-  w_l_dot = (cpl_ * b0 + a_ * b1) / det;
+  const Scalar b1 = m.tau * T_cl - T_l + c_.alpha_s * L_f;
+  w_e_dot = (m.m11 * b0 + cpl_ * b1) * m.inv_det;
+  w_l_dot = (cpl_ * b0 + a_ * b1) * m.inv_det;
 }
 
 template <typename Scalar>
@@ -97,7 +106,8 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
   const Scalar L_f = spin_loss_nm(w_f);
   const Scalar T_known = known_road_load_nm(w_l);
   const Scalar T_e = in.T_e_reported_nm + e.dT_e_nm;
-  const Scalar tau = gear_ratio(in.gear);
+  const GearModel& model = model_of(in.gear);
+  const Scalar tau = model.tau;
   const Scalar grade_gain = blend(c_.observer_grade_bandwidth_rad_s, dt);
   const Scalar bias_gain = blend(c_.observer_engine_bias_bandwidth_rad_s, dt);
   const Scalar clutch_gain = blend(c_.observer_clutch_bandwidth_rad_s, dt);
@@ -109,11 +119,8 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
   switch (topology) {
     case ObserverTopology::locked: {
       if (in.gear == 0) break;
-      const Scalar lever = c_.alpha_p * tau - c_.alpha_s;  // alpha_p (tau - i*), eq. 25
-      const Scalar J_locked =
-          (c_.J_1_kg_m2 + c_.J_p_kg_m2) * tau * tau + c_.J_l_kg_m2 + c_.J_f_kg_m2 * lever * lever;
-      const Scalar u = tau * T_e - T_known - lever * L_f;  // eq. 26 without the grade
-      const Scalar grade_seen = u - J_locked * w_l_dot;
+      const Scalar u = tau * T_e - T_known - model.lever * L_f;  // eq. 26 without the grade
+      const Scalar grade_seen = u - model.J_locked * w_l_dot;
       e.T_grade_nm += grade_gain * (grade_seen - e.T_grade_nm);
       e.T_cl_nm = T_e - c_.alpha_p * L_f - a_ * tau * w_l_dot + cpl_ * w_l_dot;
       break;
@@ -122,9 +129,8 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
       // T_cl = 0 is known: each row isolates one unknown.
       e.dT_e_nm += bias_gain * engine_row;
       if (in.gear != 0) {
-        const Scalar m11 = d_ + tau * tau * c_.J_p_kg_m2;
         const Scalar load_row =
-            -cpl_ * w_e_dot + m11 * w_l_dot - (-T_known - e.T_grade_nm + c_.alpha_s * L_f);
+            -cpl_ * w_e_dot + model.m11 * w_l_dot - (-T_known - e.T_grade_nm + c_.alpha_s * L_f);
         e.T_grade_nm += grade_gain * (-load_row);
       }
       e.T_cl_nm = Scalar{};
@@ -133,12 +139,10 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
     }
     case ObserverTopology::slipping: {
       if (in.gear == 0) break;
-      const Scalar m11 = d_ + tau * tau * c_.J_p_kg_m2;
       const Scalar load_row =
-          -cpl_ * w_e_dot + m11 * w_l_dot - (-T_known - e.T_grade_nm + c_.alpha_s * L_f);
+          -cpl_ * w_e_dot + model.m11 * w_l_dot - (-T_known - e.T_grade_nm + c_.alpha_s * L_f);
       // Rows see -T_cl and tau T_cl: least squares over both.
-      const Scalar measured =
-          (tau * load_row - engine_row) / (from_double<Scalar>(1.0) + tau * tau);
+      const Scalar measured = (tau * load_row - engine_row) * model.ls_weight;
       const Scalar slip = in.w_e_rad_s - in.w_p_rad_s;
       const Scalar predicted = slip < Scalar{} ? -in.clutch_capacity_nm : in.clutch_capacity_nm;
       e.dT_cl_nm += clutch_gain * (measured - predicted - e.dT_cl_nm);

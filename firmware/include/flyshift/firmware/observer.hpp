@@ -15,6 +15,16 @@
 // the implicit-Euler discretisation D^ += (L dt / (1 + L dt)) (M dw/dt - u - D^), stable
 // for any dt and free of exp() for fixed point; between samples there is nothing to learn.
 //
+// Gains per gear and clutch state (pole placement, precomputed in configure()): each
+// estimate's pole is calibrated per clutch state (observer_*_bandwidth_rad_s: locked and
+// open update the grade, open and neutral the engine bias, slipping the clutch correction).
+// Because the update works on momentum (M w), the error of every estimate decays as
+// exp(-L t) in every gear: what differs per gear is the model the residual is formed with -
+// the locked inertia of eq. 26, the 2-DOF matrix of eqs. 11-20 and its inverse, the lever
+// alpha_p tau - alpha_s of eq. 25, the least-squares weight of the slipping rows - and with
+// it the gain on the speed measurement, L J(gear, state). Those are tabulated per gear
+// (GearModel, index 0 = neutral) so that a step does no division for them.
+//
 // Observability decides which estimate each topology updates: locked, only the lumped
 // tau dT_e - T_grade is seen, so T_grade is updated with dT_e held; clutch open (known
 // T_cl = 0), the engine row gives dT_e and the secondary row T_grade; slipping, both rows
@@ -89,8 +99,23 @@ class FatObserver {
   [[nodiscard]] Scalar spin_loss_nm(Scalar w_f) const { return k_f_ * w_f * abs_of(w_f); }
   [[nodiscard]] Scalar blend(Scalar bandwidth, Scalar dt) const;
 
+  // The driveline model of one gear (index 0: neutral), precomputed.
+  struct GearModel {
+    Scalar tau{};        // gear ratio
+    Scalar lever{};      // alpha_p tau - alpha_s = alpha_p (tau - i*), eq. 25
+    Scalar J_locked{};   // eq. 26: the inertia on the secondary shaft with the clutch locked
+    Scalar m11{};        // J_l + alpha_s^2 J_f + tau^2 J_p: the 2-DOF matrix's secondary entry
+    Scalar inv_det{};    // 1 / det M of the 2-DOF matrix (eqs. 11-20)
+    Scalar ls_weight{};  // 1 / (1 + tau^2): least squares over the two slipping rows
+  };
+  [[nodiscard]] const GearModel& model_of(int gear) const {
+    return gear >= 1 && gear <= kGearCount ? gear_models_[static_cast<std::size_t>(gear)]
+                                           : gear_models_[0];
+  }
+
   Calibration<Scalar> c_{};
   std::array<Scalar, kGearCount> ratios_{};
+  std::array<GearModel, kGearCount + 1> gear_models_{};
   // Precomputed per topology (pole placement and model constants).
   Scalar a_{};    // J_1 + alpha_p^2 J_f
   Scalar cpl_{};  // alpha_p alpha_s J_f
