@@ -20,10 +20,18 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(hal)
 
+# A cross build (the cortex-m4f preset) makes the firmware and its target images only.
+if(CMAKE_CROSSCOMPILING)
+  add_subdirectory(can_dbc)
+  add_subdirectory(firmware)
+  return()
+endif()
+
 add_subdirectory(model)
 add_subdirectory(tools)
 add_subdirectory(can_dbc)
 add_subdirectory(firmware)
+include(FlyshiftCortexM4f)
 
 if(FLYSHIFT_FUZZ)
   add_subdirectory(tests/fuzz)

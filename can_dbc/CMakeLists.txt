@@ -11,6 +11,10 @@ set(FLYSHIFT_HOST_DBC_TOOL "" CACHE FILEPATH "flyshift-dbc to run instead of bui
 if(FLYSHIFT_HOST_DBC_TOOL)
   set(flyshift_dbc_command ${FLYSHIFT_HOST_DBC_TOOL})
   set(flyshift_dbc_dependency ${FLYSHIFT_HOST_DBC_TOOL})
+elseif(CMAKE_CROSSCOMPILING)
+  message(FATAL_ERROR "a cross build runs the host's flyshift-dbc: configure with "
+                      "-DFLYSHIFT_HOST_DBC_TOOL=HOST_BUILD/tools/dbc/flyshift-dbc "
+                      "(tools/flyshift build cortex-m4f does)")
 else()
   set(flyshift_dbc_command $<TARGET_FILE:flyshift-dbc>)
   set(flyshift_dbc_dependency flyshift-dbc)

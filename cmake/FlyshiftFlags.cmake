@@ -8,10 +8,12 @@ target_compile_options(flyshift_warnings INTERFACE
   -Wconversion -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference)
 add_library(flyshift::warnings ALIAS flyshift_warnings)
 
-# Firmware rules (DESIGN.md §2): no exceptions, no RTTI, no thread-safe statics.
+# Firmware rules (DESIGN.md §2): no exceptions, no RTTI, no thread-safe statics. No
+# floating-point contraction either: a fused multiply-add rounds once where the source rounds
+# twice, so host and target (PIL, issue 7) give the same bits only when neither fuses.
 add_library(flyshift_firmware_flags INTERFACE)
 target_compile_options(flyshift_firmware_flags INTERFACE
-  $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
+  $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics -ffp-contract=off>)
 target_link_libraries(flyshift_firmware_flags INTERFACE flyshift_warnings)
 add_library(flyshift::firmware_flags ALIAS flyshift_firmware_flags)
 

@@ -23,3 +23,4 @@ target_link_libraries(flyshift_firmware
   PRIVATE flyshift::firmware_flags flyshift::warnings)
 add_library(flyshift::firmware ALIAS flyshift_firmware)
 add_subdirectory(targets/linux)  # flyshift-tcu on SocketCAN (Linux builds only)
+add_subdirectory(targets/mps2-an386)  # Cortex-M4F images (cross builds); the PIL file format

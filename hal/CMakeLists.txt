@@ -22,6 +22,9 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_library(flyshift::hal_linux ALIAS flyshift_hal_linux)
 endif()
 
+if(CMAKE_CROSSCOMPILING)
+  return()  # the log tools are host code
+endif()
 add_library(flyshift_hal_log STATIC src/candump_log.cpp)
 target_link_libraries(flyshift_hal_log PUBLIC flyshift::hal PRIVATE flyshift::warnings)
 add_library(flyshift::hal_log ALIAS flyshift_hal_log)
