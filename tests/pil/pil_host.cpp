@@ -26,19 +26,6 @@ void append(std::vector<std::uint8_t>& to, const ByteWriter& writer) {
   to.insert(to.end(), bytes.begin(), bytes.end());
 }
 
-// Single quotes for the shell: 'it'\''s'.
-std::string quoted(const std::string& word) {
-  std::string out = "'";
-  for (const char c : word) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
-
 }  // namespace
 
 bool record_vector(const std::string& scenario_path, std::optional<double> seconds,
@@ -222,29 +209,27 @@ bool read_cost(std::span<const std::uint8_t> bytes, std::vector<std::uint32_t>& 
 
 QemuRun run_qemu(const std::string& qemu, const std::string& image,
                  const std::vector<std::string>& arguments, const std::string& directory,
-                 int timeout_s, std::optional<int> icount_shift) {
+                 int timeout_s, std::optional<int> icount_shift, const std::string& log_items,
+                 const std::string& log_file) {
   // -semihosting-config arg=... takes the words of the image's command line; commas would
   // need doubling, spaces cannot be told from word breaks (the caller passes plain names).
   std::string config = "enable=on,target=native";
   for (const std::string& word : arguments)
     config += ",arg=" + word;
-  std::string command = "cd " + quoted(directory) + " && exec timeout --signal=KILL " +
-                        std::to_string(timeout_s) + " " + quoted(qemu) +
+  std::string command = "cd " + shell_quoted(directory) + " && exec timeout --signal=KILL " +
+                        std::to_string(timeout_s) + " " + shell_quoted(qemu) +
                         " -M mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none" +
-                        " -semihosting-config " + quoted(config) + " -kernel " + quoted(image);
+                        " -semihosting-config " + shell_quoted(config) + " -kernel " +
+                        shell_quoted(image);
   if (icount_shift) command += " -icount shift=" + std::to_string(*icount_shift) + ",align=off";
+  if (!log_items.empty())
+    command += " -d " + shell_quoted(log_items) + " -D " + shell_quoted(log_file);
   command += " 2>&1";
   QemuRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) {
-    run.console = "cannot start " + qemu + ": " + std::strerror(errno);
-    return run;
-  }
-  std::array<char, 4096> buffer{};
-  std::size_t got = 0;
-  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    run.console.append(buffer.data(), got);
-  const int status = pclose(pipe);
+  CommandResult result = run_command(command);
+  run.console = std::move(result.output);
+  const int status = result.status;
+  if (status == -1) return run;
   if (WIFEXITED(status)) {
     const int code = WEXITSTATUS(status);
     run.timed_out = code == 137 || code == 124;
@@ -252,6 +237,35 @@ QemuRun run_qemu(const std::string& qemu, const std::string& image,
   }
   if (WIFSIGNALED(status)) run.timed_out = WTERMSIG(status) == SIGKILL;
   return run;
+}
+
+CommandResult run_command(const std::string& command) {
+  CommandResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) {
+    result.output = "cannot run: " + command + ": " + std::strerror(errno);
+    return result;
+  }
+  std::array<char, 4096> buffer{};
+  std::size_t got = 0;
+  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) {
+    result.output.append(buffer.data(), got);
+  }
+  result.status = pclose(pipe);
+  return result;
+}
+
+// Single quotes for the shell: 'it'\''s'.
+std::string shell_quoted(const std::string& word) {
+  std::string out = "'";
+  for (const char c : word) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
 }
 
 bool read_file(const std::string& path, std::vector<std::uint8_t>& bytes, std::string& error) {

@@ -52,11 +52,22 @@ struct QemuRun {
 
 // qemu-system-arm -M mps2-an386 with semihosting, in `directory` (the image's file names
 // are relative to it), killed after `timeout_s`. `icount_shift`: run with -icount shift=N
-// (every instruction 2^N ns of virtual time), for counting instructions.
+// (every instruction 2^N ns of virtual time), for counting instructions. `log_items`: QEMU's
+// -d items (e.g. in_asm,exec), written to `log_file`.
 [[nodiscard]] QemuRun run_qemu(const std::string& qemu, const std::string& image,
                                const std::vector<std::string>& arguments,
                                const std::string& directory, int timeout_s,
-                               std::optional<int> icount_shift = std::nullopt);
+                               std::optional<int> icount_shift = std::nullopt,
+                               const std::string& log_items = {}, const std::string& log_file = {});
+
+struct CommandResult {
+  int status = -1;     // as from pclose (wait status); -1 when it could not start
+  std::string output;  // standard output and error
+};
+// A shell command line, its output captured.
+[[nodiscard]] CommandResult run_command(const std::string& command);
+// A word for the shell, single-quoted.
+[[nodiscard]] std::string shell_quoted(const std::string& word);
 
 [[nodiscard]] bool read_file(const std::string& path, std::vector<std::uint8_t>& bytes,
                              std::string& error);

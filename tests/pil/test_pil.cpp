@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,8 +19,8 @@
 namespace flyshift::pil {
 namespace {
 
-// 8 s of the up-shift manoeuvre: the launch in I and the whole I -> II shift (5.5 s to 7.4 s).
-constexpr double kRecordedSeconds = 8.0;
+// The whole up-shift manoeuvre: 40 s, the launch in I and the shifts I -> II -> III -> IV.
+constexpr std::uint64_t kManoeuvreSteps = 40000;
 constexpr int kQemuTimeoutS = 60;
 
 std::string work_dir() {
@@ -30,9 +31,10 @@ std::string work_dir() {
 
 class Pil : public ::testing::Test {
  protected:
+  // Recorded once for the suite's tests in this process.
   static void SetUpTestSuite() {
     std::string error;
-    recorded_ok_ = record_vector(FLYSHIFT_UPSHIFT_SCENARIO, kRecordedSeconds, vector_, error) &&
+    recorded_ok_ = record_vector(FLYSHIFT_UPSHIFT_SCENARIO, std::nullopt, vector_, error) &&
                    write_file(work_dir() + "/upshift.pilin", vector_.bytes, error);
     record_error_ = error;
   }
@@ -44,13 +46,13 @@ class Pil : public ::testing::Test {
 
 TEST_F(Pil, TheTargetSendsTheHostsFramesBitForBit) {
   ASSERT_TRUE(recorded_ok_) << record_error_;
-  ASSERT_EQ(vector_.steps, 8000U);
+  ASSERT_EQ(vector_.steps, kManoeuvreSteps);
 
   HostRun host;
   std::string error;
   ASSERT_TRUE(run_host(vector_.bytes, host, error)) << error;
-  // The vector covers at least one whole shift, and the float TCU on the host makes it.
-  EXPECT_GE(host.shifts_completed, 1);
+  // The float TCU on the host makes the three shifts of the manoeuvre.
+  EXPECT_EQ(host.shifts_completed, 3);
 
   const QemuRun target = run_qemu(FLYSHIFT_QEMU_ARM, FLYSHIFT_PIL_IMAGE,
                                   {"flyshift-pil", "upshift.pilin", "upshift.target.pilout"},
@@ -58,8 +60,9 @@ TEST_F(Pil, TheTargetSendsTheHostsFramesBitForBit) {
   ASSERT_FALSE(target.timed_out) << "QEMU ran longer than " << kQemuTimeoutS << " s:\n"
                                  << target.console;
   ASSERT_EQ(target.exit_status, 0) << target.console;
-  EXPECT_NE(target.console.find("flyshift-pil: 8000 steps, " + std::to_string(vector_.frames) +
-                                " frames in, " + std::to_string(host.frames_sent) + " frames out"),
+  EXPECT_NE(target.console.find("flyshift-pil: " + std::to_string(kManoeuvreSteps) + " steps, " +
+                                std::to_string(vector_.frames) + " frames in, " +
+                                std::to_string(host.frames_sent) + " frames out"),
             std::string::npos)
       << target.console;
 
@@ -70,22 +73,25 @@ TEST_F(Pil, TheTargetSendsTheHostsFramesBitForBit) {
   EXPECT_EQ(target_output, host.output);
 }
 
-TEST_F(Pil, TheComparisonSeesAChangedFrame) {
-  ASSERT_TRUE(recorded_ok_) << record_error_;
-  HostRun host;
+// The comparison itself, on a second of the manoeuvre: one changed bit is found and named.
+TEST(PilComparison, SeesAChangedFrame) {
+  RecordedVector vector;
   std::string error;
-  ASSERT_TRUE(run_host(vector_.bytes, host, error)) << error;
+  ASSERT_TRUE(record_vector(FLYSHIFT_UPSHIFT_SCENARIO, 1.0, vector, error)) << error;
+  HostRun host;
+  ASSERT_TRUE(run_host(vector.bytes, host, error)) << error;
   std::vector<std::uint8_t> changed = host.output;
   // The first payload byte of step 0's first frame: magic 8, time 8, count 2, then the
   // frame's timestamp 8, id 4, flags 1, length 1.
   constexpr std::size_t kFirstPayloadByte = 8 + 8 + 2 + 8 + 4 + 1 + 1;
   changed.at(kFirstPayloadByte) ^= 0x01U;
   const std::string difference = compare_outputs(host.output, changed);
-  EXPECT_NE(difference.find("1 of 8000 steps differ; the first: step 0 (t = 0 ns): frame 0"),
+  EXPECT_NE(difference.find("1 of 1000 steps differ; the first: step 0 (t = 0 ns): frame 0"),
             std::string::npos)
       << difference;
   EXPECT_NE(compare_outputs(host.output, std::span(host.output).first(host.output.size() - 20)),
             "");
+  EXPECT_EQ(compare_outputs(host.output, host.output), "");
 }
 
 TEST(PilImage, RefusesAnInputVectorWithoutItsHeader) {
@@ -124,16 +130,11 @@ TEST(PilNoHeap, AnImageThatAllocatesDoesNotLink) {
               "`flyshift_error_the_firmware_has_no_heap_operator_new_is_used'"},
         Probe{"flyshift-no-heap-probe-malloc",
               "undefined reference to `flyshift_error_the_firmware_has_no_heap_malloc_is_used'"}}) {
-    const std::string command = std::string("'") + FLYSHIFT_CMAKE + "' --build '" +
-                                FLYSHIFT_CORTEX_M4F_DIR + "' --target " + probe.target + " 2>&1";
-    FILE* pipe = popen(command.c_str(), "r");
-    ASSERT_NE(pipe, nullptr);
-    std::string output;
-    std::array<char, 4096> buffer{};
-    std::size_t got = 0;
-    while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-      output.append(buffer.data(), got);
-    const int status = pclose(pipe);
+    const CommandResult build =
+        run_command(shell_quoted(FLYSHIFT_CMAKE) + " --build " +
+                    shell_quoted(FLYSHIFT_CORTEX_M4F_DIR) + " --target " + probe.target + " 2>&1");
+    const int status = build.status;
+    const std::string& output = build.output;
     EXPECT_NE(status, 0) << probe.target << " linked:\n" << output;
     EXPECT_NE(output.find(probe.message), std::string::npos) << output;
   }

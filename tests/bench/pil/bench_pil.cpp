@@ -14,14 +14,21 @@
 // cycle and flash wait states add more; the count is the emulator's exact, repeatable part.
 //
 //   flyshift-bench-pil [--seconds S] [--shift N]    (the defaults: the whole manoeuvre, N = 6)
+//   flyshift-bench-pil --profile [--seconds S]      (default 1 s) which function costs what:
+//       QEMU logs every translation block it translates and executes (-d in_asm,exec,nochain,
+//       some 500 MB a simulated second), and the instructions executed inside Tcu::step are
+//       attributed to the functions of the image (arm-none-eabi-nm). Slow: about 40 s a second.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -63,14 +70,130 @@ Statistics statistics(const std::vector<double>& values, const std::vector<std::
   return s;
 }
 
+struct Symbol {
+  std::uint32_t address = 0;
+  std::uint32_t size = 0;
+  std::string name;
+};
+
+// The image's functions, sorted by address.
+bool read_symbols(const std::string& image, std::vector<Symbol>& symbols, std::string& error) {
+  const flyshift::pil::CommandResult nm =
+      flyshift::pil::run_command("arm-none-eabi-nm -C -S " + flyshift::pil::shell_quoted(image));
+  if (nm.status != 0) {
+    error = "arm-none-eabi-nm " + image + " failed: " + nm.output;
+    return false;
+  }
+  std::istringstream lines(nm.output);
+  std::string line;
+  while (std::getline(lines, line)) {
+    unsigned address = 0;
+    unsigned size = 0;
+    char kind = 0;
+    int consumed = 0;
+    if (std::sscanf(line.c_str(), "%x %x %c %n", &address, &size, &kind, &consumed) == 3 &&
+        (kind == 't' || kind == 'T' || kind == 'w' || kind == 'W')) {
+      symbols.push_back({address, size, line.substr(static_cast<std::size_t>(consumed))});
+    }
+  }
+  std::sort(symbols.begin(), symbols.end(),
+            [](const Symbol& a, const Symbol& b) { return a.address < b.address; });
+  return true;
+}
+
+const Symbol* symbol_at(const std::vector<Symbol>& symbols, std::uint32_t address) {
+  auto it = std::upper_bound(symbols.begin(), symbols.end(), address,
+                             [](std::uint32_t a, const Symbol& s) { return a < s.address; });
+  if (it == symbols.begin()) return nullptr;
+  --it;
+  return address < it->address + it->size ? &*it : nullptr;
+}
+
+int profile(const std::string& dir, std::uint64_t steps) {
+  std::string error;
+  std::vector<Symbol> symbols;
+  if (!read_symbols(FLYSHIFT_PIL_IMAGE, symbols, error)) return fail(error);
+  const auto find = [&symbols](const std::string& prefix) -> const Symbol* {
+    for (const Symbol& s : symbols) {
+      if (s.name.rfind(prefix, 0) == 0) return &s;
+    }
+    return nullptr;
+  };
+  const Symbol* step = find("flyshift::firmware::Tcu<float>::step(");
+  const Symbol* caller = find("flyshift_main()");
+  if (step == nullptr || caller == nullptr)
+    return fail("no Tcu<float>::step or flyshift_main in the image");
+  const std::string log = dir + "/qemu-trace.log";
+  const flyshift::pil::QemuRun target = flyshift::pil::run_qemu(
+      FLYSHIFT_QEMU_ARM, FLYSHIFT_PIL_IMAGE, {"flyshift-pil", "upshift.pilin", "profile.pilout"},
+      dir, kQemuTimeoutS, std::nullopt, "in_asm,exec,nochain", log);
+  if (target.exit_status != 0) return fail("the PIL image failed:\n" + target.console);
+
+  // in_asm: "0x000012ab:  instruction" lines after each "IN:" header give a block's length;
+  // exec: "Trace N: HOST [FLAGS/PC/...]" each time a block runs.
+  std::ifstream in(log);
+  std::map<std::uint32_t, std::uint32_t> block_length;
+  std::map<std::string, std::uint64_t> per_function;
+  std::uint64_t total = 0;
+  std::optional<std::uint32_t> block;
+  bool in_step = false;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("Trace ", 0) == 0) {
+      const std::size_t open = line.find('[');
+      const std::size_t slash = line.find('/', open);
+      if (open == std::string::npos || slash == std::string::npos) continue;
+      const auto pc =
+          static_cast<std::uint32_t>(std::stoul(line.substr(slash + 1, 8), nullptr, 16));
+      if (pc == step->address) {
+        in_step = true;
+      } else if (in_step && pc >= caller->address && pc < caller->address + caller->size) {
+        in_step = false;
+      }
+      if (in_step) {
+        const std::uint32_t length = block_length[pc];
+        const Symbol* s = symbol_at(symbols, pc);
+        per_function[s != nullptr ? s->name : "?"] += length;
+        total += length;
+      }
+    } else if (line.rfind("IN:", 0) == 0) {
+      block.reset();
+    } else if (line.rfind("0x", 0) == 0 && line.size() > 11 && line[10] == ':') {
+      const auto pc = static_cast<std::uint32_t>(std::stoul(line.substr(2, 8), nullptr, 16));
+      if (!block) block = pc;
+      ++block_length[*block];
+    }
+  }
+  std::remove(log.c_str());
+  std::vector<std::pair<std::uint64_t, std::string>> sorted;
+  for (const auto& [name, count] : per_function)
+    sorted.emplace_back(count, name);
+  std::sort(sorted.rbegin(), sorted.rend());
+  std::printf(
+      "flyshift-bench-pil --profile: instructions inside Tcu<float>::step, by function "
+      "(exclusive), over %llu steps: %.0f a step\n",
+      static_cast<unsigned long long>(steps),
+      static_cast<double>(total) / static_cast<double>(steps));
+  for (const auto& [count, name] : sorted) {
+    if (count * 200 < total) break;  // the functions above 0.5 %
+    std::printf("  %6.0f  %5.1f %%  %.110s\n",
+                static_cast<double>(count) / static_cast<double>(steps),
+                100.0 * static_cast<double>(count) / static_cast<double>(total), name.c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::optional<double> seconds;
   int shift = 6;
+  bool profiling = false;
   for (int k = 1; k < argc; ++k) {
     const std::string option = argv[k];
-    if ((option == "--seconds" || option == "--shift") && k + 1 < argc) {
+    if (option == "--profile") {
+      profiling = true;
+    } else if ((option == "--seconds" || option == "--shift") && k + 1 < argc) {
       char* end = nullptr;
       const double value = std::strtod(argv[++k], &end);
       if (end == argv[k] || *end != '\0' || !(value > 0.0)) {
