@@ -66,6 +66,7 @@ CalibrationCheck Tcu<Scalar>::configure(const Calibration<Scalar>& calibration) 
   const CalibrationCheck check = validate(calibration);
   calibration_valid_ = check.ok();
   calibration_ = calibration_valid_ ? calibration : Calibration<Scalar>{};
+  period_ns_ = static_cast<std::int64_t>(std::llround(to_double(calibration_.step_s) * 1e9));
   observer_.configure(calibration_);
   scheduler_.configure(calibration_);
   sequencer_.configure(calibration_);
@@ -201,11 +202,9 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
   if (!started_) start(now_ns);
   // The time step is checked: a step late or early by more than half a period is counted
   // (the control laws use the calibrated period; the timeouts use the real time).
-  const std::int64_t period_ns =
-      static_cast<std::int64_t>(std::llround(to_double(calibration_.step_s) * 1e9));
   if (diag_.steps > 0) {
     const std::int64_t spacing = now_ns - last_now_ns_;
-    if (spacing < period_ns / 2 || spacing > period_ns + period_ns / 2) ++diag_.timing_faults;
+    if (spacing < period_ns_ / 2 || spacing > period_ns_ + period_ns_ / 2) ++diag_.timing_faults;
   }
   if (now_ns < last_now_ns_) now_ns = last_now_ns_;  // time never runs backwards in here
   last_now_ns_ = now_ns;
@@ -262,7 +261,7 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
                     rx(RxMessage::engine_data).ok() && s.engine_speed_valid;
   if (in.speeds_fresh) {
     const std::int64_t dt_ns = have_output_sample_ ? now_ns - last_output_sample_ns_ : 0;
-    in.dt_since_sample_s = from_double<Scalar>(static_cast<double>(dt_ns) * 1e-9);
+    in.dt_since_sample_s = seconds_from_ns<Scalar>(dt_ns);
     last_output_sample_ns_ = now_ns;
     have_output_sample_ = true;
   }

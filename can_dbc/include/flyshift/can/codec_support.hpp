@@ -17,6 +17,7 @@
 //   and nothing is written or read.
 #pragma once
 
+#include <array>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
@@ -64,7 +65,13 @@ struct ScalarTraits;
 template <std::floating_point Scalar>
 struct ScalarTraits<Scalar> {
   static constexpr Scalar from_double(double value) noexcept { return static_cast<Scalar>(value); }
+  // Through int32 where the value fits: the same number rounded the same way, and on a
+  // 32-bit target one FPU instruction instead of a library call (__aeabi_l2f).
   static constexpr Scalar from_int64(std::int64_t value) noexcept {
+    if (value >= std::numeric_limits<std::int32_t>::min() &&
+        value <= std::numeric_limits<std::int32_t>::max()) {
+      return static_cast<Scalar>(static_cast<std::int32_t>(value));
+    }
     return static_cast<Scalar>(value);
   }
   // Nearest integer, halves away from zero. x - trunc(x) is exact in binary floating point,
@@ -74,8 +81,12 @@ struct ScalarTraits<Scalar> {
     constexpr auto kTwoTo63 = static_cast<Scalar>(9223372036854775808.0);  // exact in float too
     if (value >= kTwoTo63) return std::numeric_limits<std::int64_t>::max();
     if (value < -kTwoTo63) return std::numeric_limits<std::int64_t>::min();
-    auto truncated = static_cast<std::int64_t>(value);
-    const Scalar fraction = value - static_cast<Scalar>(truncated);
+    // Truncated through int32 where it fits (the same value; __aeabi_f2lz spared, as above).
+    constexpr auto kTwoTo31 = static_cast<Scalar>(2147483648.0);
+    std::int64_t truncated = value > -kTwoTo31 && value < kTwoTo31
+                                 ? std::int64_t{static_cast<std::int32_t>(value)}
+                                 : static_cast<std::int64_t>(value);
+    const Scalar fraction = value - from_int64(truncated);
     if (fraction >= static_cast<Scalar>(0.5)) {
       ++truncated;
     } else if (fraction <= static_cast<Scalar>(-0.5)) {
@@ -224,13 +235,28 @@ constexpr std::uint64_t sign_extend(std::uint64_t bits, unsigned length) noexcep
 
 // CRC-8 SAE J1850: polynomial 0x1D, MSB first, no reflection. With initial value 0xFF and
 // final XOR 0xFF (AUTOSAR Crc_CalculateCRC8) the check value of "123456789" is 0x4B.
-constexpr std::uint8_t crc8_sae_j1850_update(std::uint8_t crc, std::uint8_t byte) noexcept {
-  crc = static_cast<std::uint8_t>(crc ^ byte);
+namespace detail {
+// The eight bit steps of the CRC applied to `value`.
+constexpr std::uint8_t crc8_sae_j1850_bits(std::uint8_t value) noexcept {
   for (int bit = 0; bit < 8; ++bit) {
-    const unsigned shifted = static_cast<unsigned>(crc) << 1U;
-    crc = static_cast<std::uint8_t>((crc & 0x80U) != 0 ? (shifted ^ 0x1DU) : shifted);
+    const unsigned shifted = static_cast<unsigned>(value) << 1U;
+    value = static_cast<std::uint8_t>((value & 0x80U) != 0 ? (shifted ^ 0x1DU) : shifted);
   }
-  return crc;
+  return value;
+}
+// ... for every value, computed at compile time: a byte costs one lookup instead of eight
+// steps (on a Cortex-M4F the bitwise form was a fifth of the TCU's step).
+inline constexpr std::array<std::uint8_t, 256> kCrc8SaeJ1850Table = [] {
+  std::array<std::uint8_t, 256> table{};
+  for (unsigned value = 0; value < table.size(); ++value) {
+    table[value] = crc8_sae_j1850_bits(static_cast<std::uint8_t>(value));
+  }
+  return table;
+}();
+}  // namespace detail
+
+constexpr std::uint8_t crc8_sae_j1850_update(std::uint8_t crc, std::uint8_t byte) noexcept {
+  return detail::kCrc8SaeJ1850Table[static_cast<std::uint8_t>(crc ^ byte)];
 }
 
 constexpr std::uint8_t crc8_sae_j1850(std::span<const std::uint8_t> data,

@@ -3,7 +3,9 @@
 // the caller is constexpr).
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <type_traits>
 
 namespace flyshift::firmware {
@@ -24,6 +26,30 @@ template <typename Scalar>
   } else {
     return value.to_double();
   }
+}
+
+// A time interval in nanoseconds as seconds: from_double(ns * 1e-9). The whole milliseconds up
+// to kSecondsTableMs (the intervals a 1-kHz step meets) come from a table computed at compile
+// time by the same expression, hence the same values: a target without a double-precision
+// FPU (Cortex-M4F) is spared the software double multiply and conversions each time.
+inline constexpr std::int64_t kSecondsTableMs = 32;
+template <typename Scalar>
+inline constexpr std::array<Scalar, kSecondsTableMs> kSecondsOfWholeMs = [] {
+  std::array<Scalar, kSecondsTableMs> table{};
+  for (std::int64_t ms = 0; ms < kSecondsTableMs; ++ms) {
+    table[static_cast<std::size_t>(ms)] =
+        from_double<Scalar>(static_cast<double>(ms * 1'000'000) * 1e-9);
+  }
+  return table;
+}();
+template <typename Scalar>
+[[nodiscard]] constexpr Scalar seconds_from_ns(std::int64_t ns) {
+  if (ns >= 0 && ns < kSecondsTableMs * 1'000'000) {
+    // In 32 bits: a 64-bit division is a library call on a 32-bit core.
+    const auto ns32 = static_cast<std::uint32_t>(ns);
+    if (ns32 % 1'000'000U == 0U) return kSecondsOfWholeMs<Scalar>[ns32 / 1'000'000U];
+  }
+  return from_double<Scalar>(static_cast<double>(ns) * 1e-9);
 }
 
 template <typename Scalar>

@@ -124,6 +124,7 @@ class Tcu {
   TcuDiagnostics<Scalar> diag_{};
   std::array<std::int64_t, kTxMessageCount> next_tx_ns_{};
   std::array<std::uint8_t, kTxMessageCount> tx_counter_{};
+  std::int64_t period_ns_ = 0;  // calibration_.step_s, in ns (configure)
   std::int64_t last_now_ns_ = 0;
   std::int64_t last_output_sample_ns_ = 0;
   bool have_output_sample_ = false;
@@ -144,15 +145,13 @@ class Tcu {
     std::int64_t time_ns = 0;
     bool have = false;
     void sample(Scalar w, std::int64_t now_ns) {
-      if (have && now_ns > time_ns) {
-        rate = (w - value) / from_double<Scalar>(static_cast<double>(now_ns - time_ns) * 1e-9);
-      }
+      if (have && now_ns > time_ns) rate = (w - value) / seconds_from_ns<Scalar>(now_ns - time_ns);
       value = w;
       time_ns = now_ns;
       have = true;
     }
     [[nodiscard]] Scalar at(std::int64_t now_ns) const {
-      return value + rate * from_double<Scalar>(static_cast<double>(now_ns - time_ns) * 1e-9);
+      return value + rate * seconds_from_ns<Scalar>(now_ns - time_ns);
     }
   };
   SampledSpeed w_e_sampled_{};
