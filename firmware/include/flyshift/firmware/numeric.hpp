@@ -34,6 +34,8 @@ template <typename Scalar>
 // FPU (Cortex-M4F) is spared the software double multiply and conversions each time.
 inline constexpr std::int64_t kSecondsTableMs = 32;
 template <typename Scalar>
+// constexpr, hence constant-initialised: clang-tidy 14 flags every variable template here.
+// NOLINTNEXTLINE(bugprone-dynamic-static-initializers)
 inline constexpr std::array<Scalar, kSecondsTableMs> kSecondsOfWholeMs = [] {
   std::array<Scalar, kSecondsTableMs> table{};
   for (std::int64_t ms = 0; ms < kSecondsTableMs; ++ms) {
