@@ -55,20 +55,17 @@ bool record_vector(const std::string& scenario_path, std::optional<double> secon
 
   std::vector<std::uint8_t> record(kMaxStepRecordBytes);
   bool too_many_frames = false;
-  static_cast<void>(sim::run_closed_loop(
-      run, configuration.value(), calibration.value(),
-      {.sink =
-           [&](const sim::StepView& view) {
-             if (view.received.size() > kMaxFramesPerStep) too_many_frames = true;
-             ByteWriter writer(record);
-             writer.step(view.now_ns,
-                         view.received.first(std::min(view.received.size(), kMaxFramesPerStep)));
-             append(vector.bytes, writer);
-             ++vector.steps;
-             vector.frames += view.received.size();
-           },
-       .around_tcu_step = {},
-       .before_step = {}}));
+  sim::ClosedLoopHooks hooks;
+  hooks.sink = [&](const sim::StepView& view) {
+    if (view.received.size() > kMaxFramesPerStep) too_many_frames = true;
+    ByteWriter writer(record);
+    writer.step(view.now_ns,
+                view.received.first(std::min(view.received.size(), kMaxFramesPerStep)));
+    append(vector.bytes, writer);
+    ++vector.steps;
+    vector.frames += view.received.size();
+  };
+  static_cast<void>(sim::run_closed_loop(run, configuration.value(), calibration.value(), hooks));
   if (too_many_frames) {
     error = scenario_path + ": a step received more than " + std::to_string(kMaxFramesPerStep) +
             " frames, more than the PIL input vector holds";
