@@ -15,7 +15,7 @@ if(NOT FLYSHIFT_QEMU_ARM)
 endif()
 
 add_library(flyshift_pil_host STATIC pil_host.cpp)
-target_include_directories(flyshift_pil_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(flyshift_pil_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(flyshift_pil_host PUBLIC flyshift::pil_format flyshift::sim_core
                                         PRIVATE flyshift::warnings)
 add_library(flyshift::pil_host ALIAS flyshift_pil_host)

@@ -1,7 +1,5 @@
 #include "pil_host.hpp"
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -16,6 +14,7 @@
 #include "flyshift/pil/pil_vector.hpp"
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
+#include "support/run_command.hpp"
 
 namespace flyshift::pil {
 
@@ -213,43 +212,22 @@ QemuRun run_qemu(const std::string& qemu, const std::string& image,
   std::string config = "enable=on,target=native";
   for (const std::string& word : arguments)
     config += ",arg=" + word;
-  std::string command = "cd " + shell_quoted(directory) + " && exec timeout --signal=KILL " +
-                        std::to_string(timeout_s) + " " + shell_quoted(qemu) +
-                        " -M mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none" +
-                        " -semihosting-config " + shell_quoted(config) + " -kernel " +
-                        shell_quoted(image);
-  if (icount_shift) command += " -icount shift=" + std::to_string(*icount_shift) + ",align=off";
+  // timeout(1) kills QEMU after timeout_s and then exits 137 (128 + SIGKILL).
+  std::string program = "cd " + shell_quoted(directory) + " && exec timeout --signal=KILL " +
+                        std::to_string(timeout_s) + " " + shell_quoted(qemu);
+  std::string arguments =
+      "-M mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none"
+      " -semihosting-config " +
+      shell_quoted(config) + " -kernel " + shell_quoted(image);
+  if (icount_shift) arguments += " -icount shift=" + std::to_string(*icount_shift) + ",align=off";
   if (!log_items.empty())
-    command += " -d " + shell_quoted(log_items) + " -D " + shell_quoted(log_file);
-  command += " 2>&1";
+    arguments += " -d " + shell_quoted(log_items) + " -D " + shell_quoted(log_file);
+  const test_support::CommandResult result = test_support::run_command(program, arguments);
   QemuRun run;
-  CommandResult result = run_command(command);
-  run.console = std::move(result.output);
-  const int status = result.status;
-  if (status == -1) return run;
-  if (WIFEXITED(status)) {
-    const int code = WEXITSTATUS(status);
-    run.timed_out = code == 137 || code == 124;
-    run.exit_status = run.timed_out ? -1 : code;
-  }
-  if (WIFSIGNALED(status)) run.timed_out = WTERMSIG(status) == SIGKILL;
+  run.console = result.output;
+  run.timed_out = result.exit_code == 137;
+  run.exit_status = run.timed_out ? -1 : result.exit_code;
   return run;
-}
-
-CommandResult run_command(const std::string& command) {
-  CommandResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) {
-    result.output = "cannot run: " + command + ": " + std::strerror(errno);
-    return result;
-  }
-  std::array<char, 4096> buffer{};
-  std::size_t got = 0;
-  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) {
-    result.output.append(buffer.data(), got);
-  }
-  result.status = pclose(pipe);
-  return result;
 }
 
 // Single quotes for the shell: 'it'\''s'.

@@ -60,12 +60,6 @@ struct QemuRun {
                                std::optional<int> icount_shift = std::nullopt,
                                const std::string& log_items = {}, const std::string& log_file = {});
 
-struct CommandResult {
-  int status = -1;     // as from pclose (wait status); -1 when it could not start
-  std::string output;  // standard output and error
-};
-// A shell command line, its output captured.
-[[nodiscard]] CommandResult run_command(const std::string& command);
 // A word for the shell, single-quoted.
 [[nodiscard]] std::string shell_quoted(const std::string& word);
 

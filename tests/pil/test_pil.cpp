@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "pil_host.hpp"
+#include "support/run_command.hpp"
 
 namespace flyshift::pil {
 namespace {
@@ -130,10 +131,10 @@ TEST(PilNoHeap, AnImageThatAllocatesDoesNotLink) {
               "`flyshift_error_the_firmware_has_no_heap_operator_new_is_used'"},
         Probe{"flyshift-no-heap-probe-malloc",
               "undefined reference to `flyshift_error_the_firmware_has_no_heap_malloc_is_used'"}}) {
-    const CommandResult build =
-        run_command(shell_quoted(FLYSHIFT_CMAKE) + " --build " +
-                    shell_quoted(FLYSHIFT_CORTEX_M4F_DIR) + " --target " + probe.target + " 2>&1");
-    const int status = build.status;
+    const test_support::CommandResult build = test_support::run_command(
+        shell_quoted(FLYSHIFT_CMAKE),
+        "--build " + shell_quoted(FLYSHIFT_CORTEX_M4F_DIR) + " --target " + probe.target);
+    const int status = build.exit_code;
     const std::string& output = build.output;
     EXPECT_NE(status, 0) << probe.target << " linked:\n" << output;
     EXPECT_NE(output.find(probe.message), std::string::npos) << output;

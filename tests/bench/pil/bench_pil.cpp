@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "pil_host.hpp"
+#include "support/run_command.hpp"
 
 namespace {
 
@@ -78,9 +79,9 @@ struct Symbol {
 
 // The image's functions, sorted by address.
 bool read_symbols(const std::string& image, std::vector<Symbol>& symbols, std::string& error) {
-  const flyshift::pil::CommandResult nm =
-      flyshift::pil::run_command("arm-none-eabi-nm -C -S " + flyshift::pil::shell_quoted(image));
-  if (nm.status != 0) {
+  const flyshift::test_support::CommandResult nm = flyshift::test_support::run_command(
+      "arm-none-eabi-nm", "-C -S " + flyshift::pil::shell_quoted(image));
+  if (nm.exit_code != 0) {
     error = "arm-none-eabi-nm " + image + " failed: " + nm.output;
     return false;
   }
