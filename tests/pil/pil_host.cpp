@@ -215,14 +215,14 @@ QemuRun run_qemu(const std::string& qemu, const std::string& image,
   // timeout(1) kills QEMU after timeout_s and then exits 137 (128 + SIGKILL).
   std::string program = "cd " + shell_quoted(directory) + " && exec timeout --signal=KILL " +
                         std::to_string(timeout_s) + " " + shell_quoted(qemu);
-  std::string arguments =
+  std::string options =
       "-M mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none"
       " -semihosting-config " +
       shell_quoted(config) + " -kernel " + shell_quoted(image);
-  if (icount_shift) arguments += " -icount shift=" + std::to_string(*icount_shift) + ",align=off";
+  if (icount_shift) options += " -icount shift=" + std::to_string(*icount_shift) + ",align=off";
   if (!log_items.empty())
-    arguments += " -d " + shell_quoted(log_items) + " -D " + shell_quoted(log_file);
-  const test_support::CommandResult result = test_support::run_command(program, arguments);
+    options += " -d " + shell_quoted(log_items) + " -D " + shell_quoted(log_file);
+  const test_support::CommandResult result = test_support::run_command(program, options);
   QemuRun run;
   run.console = result.output;
   run.timed_out = result.exit_code == 137;

@@ -216,10 +216,12 @@ int main(int argc, char** argv) {
   const std::string dir = std::string(FLYSHIFT_PIL_BENCH_DIR) + "/bench-pil";
   std::filesystem::create_directories(dir);
   std::string error;
+  if (profiling && !seconds) seconds = 1.0;
   flyshift::pil::RecordedVector vector;
   if (!flyshift::pil::record_vector(FLYSHIFT_UPSHIFT_SCENARIO, seconds, vector, error))
     return fail(error);
   if (!flyshift::pil::write_file(dir + "/upshift.pilin", vector.bytes, error)) return fail(error);
+  if (profiling) return profile(dir, vector.steps);
   flyshift::pil::HostRun host;
   if (!flyshift::pil::run_host(vector.bytes, host, error)) return fail(error);
 
