@@ -57,6 +57,113 @@ TEST(FaultSpec, TheBriefsExamples) {
   EXPECT_DOUBLE_EQ(noisy.noise_rpm, 2.0);
 }
 
+// The switches of the fault matrix's plant faults (VehicleFaults beyond the message faults).
+TEST(FaultSpec, TheMatrixsPlantFaults) {
+  const FaultSpec range = parsed("out-of-range:CLU_ClutchStatus@1.5");
+  EXPECT_EQ(range.kind, FaultKind::out_of_range);
+  EXPECT_EQ(range.frame_id, can::CLU_ClutchStatus::kFrameId);
+  EXPECT_EQ(range.start_ns, 1'500'000'000);
+  EXPECT_EQ(parsed("out-of-range:ecu_enginestatus").frame_id, can::ECU_EngineStatus::kFrameId);
+  EXPECT_EQ(parsed("out-of-range:DRV_DriverControls").frame_id, can::DRV_DriverControls::kFrameId);
+
+  const FaultSpec slow = parsed("slow-clutch:300Nm/s@0.5");
+  EXPECT_EQ(slow.kind, FaultKind::slow_clutch);
+  EXPECT_DOUBLE_EQ(slow.clutch_slew_limit_nm_s, 300.0);
+  EXPECT_DOUBLE_EQ(parsed("slow-clutch:0.5Nm/s").clutch_slew_limit_nm_s, 0.5);
+
+  EXPECT_EQ(parsed("stuck-gear@0.5").kind, FaultKind::stuck_gear);
+  EXPECT_EQ(parsed("gear-fails-to-engage@0.5").kind, FaultKind::gear_fails_to_engage);
+  EXPECT_EQ(parsed("Gear-Reports-Two-Gears@1.5").kind, FaultKind::gear_reports_two_gears);
+
+  const FaultSpec gain = parsed("sensor-gain:output:130%@0.5");
+  EXPECT_EQ(gain.kind, FaultKind::sensor_gain);
+  EXPECT_EQ(gain.sensor, SpeedSensor::output);
+  EXPECT_DOUBLE_EQ(gain.gain, 1.3);
+  EXPECT_DOUBLE_EQ(parsed("sensor-gain:primary:80%").gain, 0.8);
+  EXPECT_DOUBLE_EQ(parsed("sensor-gain:flywheel:1000%").gain, 10.0);
+
+  const FaultSpec selector = parsed("selector-override:R@1.5");
+  EXPECT_EQ(selector.kind, FaultKind::selector_override);
+  EXPECT_EQ(selector.selector_position, 1);
+  EXPECT_EQ(parsed("selector-override:6").selector_position, 6);  // undefined in the DBC
+  EXPECT_EQ(parsed("selector-override:0").selector_position, 0);
+  EXPECT_EQ(parsed("selector-override:manual").selector_position, 4);
+  EXPECT_EQ(parsed("selector-override:NotAvailable").selector_position, 7);
+}
+
+// What each switch sets in VehicleFaults, alone and combined, and only while in force.
+TEST(FaultTimeline, TheMatrixsPlantFaultsReachVehicleFaults) {
+  FaultTimeline timeline({parsed("out-of-range:ECU_EngineStatus@1"),
+                          parsed("slow-clutch:300Nm/s@1"), parsed("slow-clutch:500Nm/s@1"),
+                          parsed("stuck-gear@1-2"), parsed("gear-fails-to-engage@1"),
+                          parsed("gear-reports-two-gears@1"), parsed("sensor-gain:output:130%@1"),
+                          parsed("sensor-gain:output:50%@1.5"), parsed("selector-override:6@1"),
+                          parsed("selector-override:P@1.5")});
+  const VehicleFaults before = timeline.faults_at(999'999'999);
+  EXPECT_TRUE(before.messages.empty());
+  EXPECT_DOUBLE_EQ(before.clutch_slew_limit_nm_s, 0.0);
+  EXPECT_FALSE(before.gear_stuck);
+  EXPECT_FALSE(before.gear_fails_to_engage);
+  EXPECT_FALSE(before.gear_reports_two_gears);
+  EXPECT_DOUBLE_EQ(before.speed_sensor(SpeedSensor::output).gain, 1.0);
+  EXPECT_EQ(before.selector_override, -1);
+
+  VehicleFaults at1 = timeline.faults_at(1 * kS);
+  EXPECT_TRUE(at1.messages[can::ECU_EngineStatus::kFrameId].out_of_range);
+  EXPECT_FALSE(at1.messages[can::ECU_EngineStatus::kFrameId].drop);
+  EXPECT_DOUBLE_EQ(at1.clutch_slew_limit_nm_s, 300.0);  // the slower of the two
+  EXPECT_TRUE(at1.gear_stuck);
+  EXPECT_TRUE(at1.gear_fails_to_engage);
+  EXPECT_TRUE(at1.gear_reports_two_gears);
+  EXPECT_DOUBLE_EQ(at1.speed_sensor(SpeedSensor::output).gain, 1.3);
+  EXPECT_DOUBLE_EQ(at1.speed_sensor(SpeedSensor::primary).gain, 1.0);
+  EXPECT_EQ(at1.selector_override, 6);
+
+  const VehicleFaults at2 = timeline.faults_at(2 * kS);
+  EXPECT_FALSE(at2.gear_stuck);  // its window has ended
+  EXPECT_TRUE(at2.gear_fails_to_engage);
+  EXPECT_DOUBLE_EQ(at2.speed_sensor(SpeedSensor::output).gain, 1.3 * 0.5);  // gains multiply
+  EXPECT_EQ(at2.selector_override, 0);                                      // the later spec
+}
+
+TEST(FaultSpec, BadMatrixSwitchesAreLocated) {
+  const auto check = [](const std::string& text, std::size_t column, const std::string& words) {
+    const FaultSpecError error = error_of(text);
+    EXPECT_EQ(error.column, column) << text << ": " << error.reason;
+    EXPECT_NE(error.reason.find(words), std::string::npos) << text << ": " << error.reason;
+    // The message names the switch.
+    EXPECT_NE(format_fault_spec_error(text, error).find("--fault '" + text + "'"),
+              std::string::npos);
+  };
+  check("out-of-range", 13, "too few arguments (KIND:MESSAGE)");
+  check("out-of-range:SPD_OutputSpeed", 14, "'SPD_OutputSpeed' has no raw value outside its range");
+  check("out-of-range:GEA_GearStatus@1", 14, "one of: CLU_ClutchStatus, ECU_EngineStatus");
+  check("out-of-range:TCU_Status", 14, "no message the plant sends");
+  check("slow-clutch", 12, "too few arguments (slow-clutch:XNm/s)");
+  check("slow-clutch:300", 16, "missing unit: write the slew limit as NNm/s");
+  check("slow-clutch:300rpm", 16, "unit 'rpm' where Nm/s was expected");
+  check("slow-clutch:0Nm/s", 13, "above 0 and at most 100000 Nm/s");
+  check("slow-clutch:200000Nm/s", 13, "above 0 and at most 100000 Nm/s");
+  check("slow-clutch:-5Nm/s", 13, "expected the slew limit in Nm/s");
+  check("slow-clutch:300Nm/s:x", 20, "too many arguments");
+  check("stuck-gear:1", 11, "too many arguments (stuck-gear)");
+  check("gear-fails-to-engage:now", 21, "too many arguments (gear-fails-to-engage)");
+  check("gear-reports-two-gears:2:3", 23, "too many arguments");
+  check("gear-reports-two-gear", 1, "unknown fault kind 'gear-reports-two-gear'");
+  check("sensor-gain:output", 19, "too few arguments (sensor-gain:SENSOR:X%)");
+  check("sensor-gain:wheel:130%", 13, "unknown sensor 'wheel'");
+  check("sensor-gain:output:130", 23, "missing unit: write the gain as N%");
+  check("sensor-gain:output:1.3x", 23, "unit 'x' where % was expected");
+  check("sensor-gain:output:0%", 20, "above 0 and at most 1000 %");
+  check("sensor-gain:output:1500%", 20, "above 0 and at most 1000 %");
+  check("selector-override", 18, "too few arguments (selector-override:POSITION)");
+  check("selector-override:", 19, "missing selector position");
+  check("selector-override:8", 19, "whole number 0 to 7");
+  check("selector-override:2.5", 19, "whole number 0 to 7");
+  check("selector-override:Drv", 19, "unknown selector position 'Drv' (0..7 or one of: P, R");
+  check("selector-override:R@5-1", 23, "after the start");
+}
+
 TEST(FaultSpec, TimesAndWindows) {
   EXPECT_EQ(parsed("ecu-ignores-torque").start_ns, 0);
   EXPECT_EQ(parsed("drop:ECU_EngineData@5600ms").start_ns, 5'600'000'000);

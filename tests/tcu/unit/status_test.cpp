@@ -70,6 +70,11 @@ TEST(Status, LineWithAndWithoutFaults) {
   tcu_linux::format_status(d, text);
   EXPECT_STREQ(text.data(),
                "mode LimpHome, gear 3, phase Abort, faults 2 (first: ClutchMessageLost 513)");
+  d.bus_state = flyshift::hal::BusState::kBusOff;
+  tcu_linux::format_status(d, text);
+  EXPECT_STREQ(text.data(),
+               "mode LimpHome, gear 3, phase Abort, faults 2 (first: ClutchMessageLost 513), bus "
+               "bus-off");
 }
 
 std::string read_all(std::FILE* file) {
@@ -94,12 +99,16 @@ TEST(Status, EventLogPrintsChangesOnly) {
   d.faults.active_code = 1281;
   d.faults.count = 1;
   log.after_step(6'000'000'000, d, {});
+  d.bus_state = flyshift::hal::BusState::kRestarted;  // the controller's state alone changed
+  log.after_step(6'100'000'000, d, {});
   EXPECT_EQ(read_all(file),
             "flyshift-tcu: t=0.000 s: mode Init, gear 0, phase Drive, faults 0\n"
             "flyshift-tcu: t=0.002 s: mode Normal, gear 0, phase Drive, faults 0\n"
             "flyshift-tcu: t=0.500 s: mode Normal, gear 2, phase Drive, faults 0\n"
             "flyshift-tcu: t=1.000 s: mode Normal, gear 2, phase Drive, faults 1 (first: "
-            "DriverControlsLost 1281)\n");
+            "DriverControlsLost 1281)\n"
+            "flyshift-tcu: t=1.100 s: mode Normal, gear 2, phase Drive, faults 1 (first: "
+            "DriverControlsLost 1281), bus restarted\n");
   std::fclose(file);
 }
 

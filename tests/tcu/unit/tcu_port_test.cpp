@@ -7,8 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
+#include <deque>
 #include <memory>
 #include <new>
 #include <string>
@@ -181,7 +183,7 @@ TEST(Lockstep, SeveralTicksInOneReadAreStepsInOrderWithTheirOwnFrames) {
   EXPECT_EQ(at, got.size());
 }
 
-TEST(Lockstep, FramesWaitForTheirTickAndHilOrErrorFramesNeverReachTheController) {
+TEST(Lockstep, FramesWaitForTheirTickAndHilFramesNeverReachTheController) {
   Bench bench;
   tcu_linux::LockstepSession session(bench.port);
   const std::vector<hal::CanFrame> frames = bench.send_vehicle_frames(0, 5'000'000);
@@ -194,19 +196,159 @@ TEST(Lockstep, FramesWaitForTheirTickAndHilOrErrorFramesNeverReachTheController)
   status.id = hil::HIL_ScenarioStatus::kFrameId;
   status.length = static_cast<std::uint8_t>(hil::HIL_ScenarioStatus::kLengthBytes);
   ASSERT_EQ(bench.plant.send(status), hal::SendStatus::kSent);
-  hal::CanFrame error{};
-  error.set(hal::CanFlag::kError);
-  error.id = hal::can_error::kBusError;
-  error.length = 8;
-  bench.bus.inject_error_frame(error);
   ASSERT_EQ(bench.plant.send(tick_frame(5)), hal::SendStatus::kSent);
   EXPECT_EQ(session.service(), 1U);
   expect_step_then_ack(bench.received_by_plant(), bench.reference_step(5'000'000, frames), 5);
   EXPECT_EQ(bench.tcu->diagnostics().foreign_frames, 0U);
   EXPECT_EQ(bench.port.stats().hil_frames, 2U);
-  EXPECT_GE(bench.port.stats().error_frames, 1U);
+  EXPECT_EQ(bench.port.stats().error_frames, 0U);
   EXPECT_EQ(bench.port.stats().frames_received, frames.size());
   EXPECT_EQ(session.counters().first_tick, 5U);
+}
+
+hal::CanFrame error_frame(std::uint32_t error_class) {
+  hal::CanFrame error{};
+  error.set(hal::CanFlag::kError);
+  error.id = error_class;
+  error.length = 8;
+  return error;
+}
+
+// A bus as the TCU's SocketCanBus sees vcan: it hands out every frame queued, error frames
+// among them (SocketCanBus subscribes every error class), and accepts every send whatever
+// the error frames said (vcan has no controller to go bus-off).
+class VcanLikeBus final : public hal::CanBus {
+ public:
+  hal::SendStatus send(const hal::CanFrame& frame) override {
+    sent.push_back(frame);
+    return hal::SendStatus::kSent;
+  }
+  hal::ReceiveStatus receive(hal::CanFrame& frame) override {
+    if (queued.empty()) return hal::ReceiveStatus::kEmpty;
+    frame = queued.front();
+    queued.pop_front();
+    if (frame.is_error()) tracker.apply(frame);
+    return hal::ReceiveStatus::kReceived;
+  }
+  hal::FilterStatus set_filters(std::span<const hal::CanFilter>) override {
+    return hal::FilterStatus::kOk;
+  }
+  [[nodiscard]] hal::BusState state() const override { return tracker.state(); }
+  [[nodiscard]] hal::BusCounters counters() const override { return {}; }
+  [[nodiscard]] bool supports_fd() const override { return true; }
+
+  std::deque<hal::CanFrame> queued;
+  std::vector<hal::CanFrame> sent;
+  hal::BusStateTracker tracker;
+};
+
+// The controller's own reports, as SIL's TCU node gets them (sim::ClosedLoopHooks::
+// tcu_controller): bus-off at step 1500, restarted at 1700, between the vehicle frames of a
+// step. The TCU must step as the one stepped directly with the same frames, the error
+// frames among them: LimpHome at once, Normal again after the restart. `run_step(port,
+// bus, k, now_ns)` runs step k of one of the loops.
+template <typename Run>
+void check_bus_off_and_restart(Run run_step) {
+  VcanLikeBus bus;
+  auto tcu = std::make_unique<firmware::Tcu<double>>();
+  auto reference = std::make_unique<firmware::Tcu<double>>();
+  ASSERT_TRUE(tcu->configure(firmware::Calibration<double>{}).ok());
+  ASSERT_TRUE(reference->configure(firmware::Calibration<double>{}).ok());
+  tcu_linux::TcuPort port(*tcu, bus);
+  VehicleFrames vehicle;
+  for (std::uint32_t k = 0; k < 2200; ++k) {
+    const auto now_ns = static_cast<std::int64_t>(k) * 1'000'000;
+    std::vector<hal::CanFrame> frames;
+    vehicle.frames_at(k, frames);
+    std::vector<hal::CanFrame> expected;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      if (i == frames.size() / 2 && (k == 1500 || k == 1700)) {
+        expected.push_back(
+            error_frame(k == 1500 ? hal::can_error::kBusOff : hal::can_error::kRestarted));
+        bus.queued.push_back(expected.back());
+        bus.queued.back().timestamp_ns = kRealtimeStamp + now_ns;
+        expected.back().timestamp_ns = now_ns;
+      }
+      expected.push_back(frames[i]);
+      bus.queued.push_back(frames[i]);
+      bus.queued.back().timestamp_ns = kRealtimeStamp + now_ns;
+    }
+    std::vector<hal::CanFrame> reference_out(firmware::kMaxTxFramesPerStep);
+    reference_out.resize(reference->step(now_ns, expected, reference_out));
+    bus.sent.clear();
+    run_step(port, bus, k, now_ns);
+    std::vector<hal::CanFrame> got = bus.sent;
+    got.erase(std::remove_if(got.begin(), got.end(),
+                             [](const hal::CanFrame& f) { return tcu_linux::is_hil_frame(f); }),
+              got.end());
+    ASSERT_EQ(got.size(), reference_out.size()) << "step " << k;
+    for (std::size_t i = 0; i < got.size(); ++i)
+      ASSERT_TRUE(same_frame(got[i], reference_out[i])) << "step " << k << " frame " << i;
+    const firmware::TcuDiagnostics<double>& d = tcu->diagnostics();
+    if (k == 1499) {
+      EXPECT_EQ(d.mode, firmware::OperatingMode::normal) << status_of(d);
+    }
+    if (k == 1500) {
+      EXPECT_EQ(d.bus_state, hal::BusState::kBusOff);
+      EXPECT_EQ(d.mode, firmware::OperatingMode::limp_home) << status_of(d);
+      EXPECT_NE(status_of(d).find(", bus bus-off"), std::string::npos) << status_of(d);
+    }
+    if (k == 1699) {
+      EXPECT_EQ(d.mode, firmware::OperatingMode::limp_home) << status_of(d);
+    }
+    if (k == 1700) {
+      EXPECT_EQ(d.bus_state, hal::BusState::kRestarted);
+    }
+  }
+  const firmware::TcuDiagnostics<double>& d = tcu->diagnostics();
+  EXPECT_EQ(d.mode, firmware::OperatingMode::normal) << status_of(d);
+  EXPECT_EQ(d.bus_off_events, 1U);
+  EXPECT_EQ(port.stats().error_frames, 2U);
+  EXPECT_EQ(reference->diagnostics().mode, firmware::OperatingMode::normal);
+}
+
+TEST(Lockstep, TheControllersErrorFramesReachTheTcuAsInSil) {
+  std::unique_ptr<tcu_linux::LockstepSession> session;
+  check_bus_off_and_restart(
+      [&](tcu_linux::TcuPort& port, VcanLikeBus& bus, std::uint32_t k, std::int64_t) {
+        if (!session) session = std::make_unique<tcu_linux::LockstepSession>(port);
+        bus.queued.push_back(tick_frame(k));
+        ASSERT_EQ(session->service(), 1U);
+      });
+}
+
+TEST(Realtime, TheControllersErrorFramesReachTheTcuAsInSil) {
+  std::unique_ptr<tcu_linux::RealtimeStepper> stepper;
+  check_bus_off_and_restart(
+      [&](tcu_linux::TcuPort& port, VcanLikeBus&, std::uint32_t, std::int64_t now_ns) {
+        if (!stepper) stepper = std::make_unique<tcu_linux::RealtimeStepper>(port);
+        stepper->step(now_ns);
+      });
+}
+
+// A flood of foreign frames fills the step's buffer: the bus-off behind it still arrives,
+// in the place of the newest data frame.
+TEST(Lockstep, AFloodDoesNotHideABusOff) {
+  VcanLikeBus bus;
+  auto tcu = std::make_unique<firmware::Tcu<double>>();
+  ASSERT_TRUE(tcu->configure(firmware::Calibration<double>{}).ok());
+  tcu_linux::TcuPort port(*tcu, bus);
+  tcu_linux::LockstepSession session(port);
+  hal::CanFrame foreign{};
+  foreign.id = 0x5AA;
+  foreign.length = 1;
+  for (std::size_t i = 0; i < tcu_linux::kRxFramesPerStep + 5; ++i)
+    bus.queued.push_back(foreign);
+  bus.queued.push_back(error_frame(hal::can_error::kBusOff));
+  EXPECT_EQ(session.service(), 0U);
+  EXPECT_EQ(session.pending(), tcu_linux::kRxFramesPerStep);
+  EXPECT_EQ(port.stats().rx_buffer_full, 6U);  // 5 data frames, and the one that made room
+  bus.queued.push_back(tick_frame(0));
+  EXPECT_EQ(session.service(), 1U);
+  EXPECT_EQ(tcu->diagnostics().bus_state, hal::BusState::kBusOff);
+  EXPECT_EQ(tcu->diagnostics().bus_off_events, 1U);
+  EXPECT_EQ(tcu->diagnostics().foreign_frames, tcu_linux::kRxFramesPerStep - 1);
+  EXPECT_EQ(port.stats().error_frames, 1U);
 }
 
 TEST(Lockstep, GapsPeriodChangesAndMalformedTicksAreCounted) {

@@ -176,7 +176,10 @@ int main(int argc, char** argv) {
                  "inject a fault, e.g. drop:ECU_EngineData@5.6, delay:SPD_OutputSpeed:20ms@3-4, "
                  "freeze-counter:CLU_ClutchStatus@4, corrupt-crc:GEA_GearStatus@4, "
                  "stuck-clutch@6, ecu-ignores-torque, stuck-sensor:output@5, "
-                 "noisy-sensor:output:2rpm@5 (repeatable; grammar below)");
+                 "noisy-sensor:output:2rpm@5, out-of-range:CLU_ClutchStatus@1.5, "
+                 "slow-clutch:300Nm/s@0.5, stuck-gear@0.5, gear-fails-to-engage@0.5, "
+                 "gear-reports-two-gears@1.5, sensor-gain:output:130%@0.5, "
+                 "selector-override:R@1.5 (repeatable; grammar below)");
   app.add_flag("--external-driver", options.external_driver,
                "another node plays the driver controls: send no DRV_DriverControls");
   app.add_option("--strategy", options.strategy, "the TCU strategy the scenario names")
@@ -198,8 +201,13 @@ int main(int argc, char** argv) {
   drop:MSG  delay:MSG:Nms  freeze-counter:MSG  corrupt-crc:MSG   (MSG: a message the plant
       sends: CLU_ClutchStatus ECU_EngineData SPD_PrimarySpeed GEA_GearStatus ECU_EngineStatus
       SPD_OutputSpeed SPD_FlywheelSpeed DRV_DriverControls)
-  stuck-clutch[:silent]  ecu-ignores-torque  stuck-sensor:SENSOR  noisy-sensor:SENSOR:Xrpm
+  out-of-range:MSG   (one signal beyond its DBC range, E2E correct; MSG: CLU_ClutchStatus
+      ECU_EngineStatus DRV_DriverControls)
+  stuck-clutch[:silent]  slow-clutch:XNm/s (0 < X <= 100000)  ecu-ignores-torque
+  stuck-gear  gear-fails-to-engage  gear-reports-two-gears  (the gear actuator)
+  stuck-sensor:SENSOR  noisy-sensor:SENSOR:Xrpm  sensor-gain:SENSOR:X% (0 < X <= 1000)
       (SENSOR: engine primary output flywheel)
+  selector-override:POS   DRV_DriverControls reports POS: P R N D M NotAvailable or 0..7
 Log timestamps: lockstep, the simulated time of the step; real time, the kernel's receive
 time (CLOCK_REALTIME, as candump) and, for the plant's own frames, the step's deadline.
 Exit status: 0 ok, 1 bad input or setup, 2 lockstep: the TCU did not answer in time,

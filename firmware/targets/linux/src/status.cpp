@@ -60,22 +60,30 @@ void format_status(const firmware::TcuDiagnostics<double>& d, StatusText& text) 
       std::snprintf(text.data(), text.size(), "mode %s, gear %d, phase %s, faults %u",
                     firmware::operating_mode_name(d.mode), d.signals.engaged_gear,
                     shift_phase_name(d.sequencer.phase), static_cast<unsigned>(d.faults.count));
-  if (d.faults.count > 0 && written > 0 && static_cast<std::size_t>(written) < text.size()) {
-    std::snprintf(text.data() + written, text.size() - static_cast<std::size_t>(written),
-                  " (first: %s %u)", fault_code_name(d.faults.active_code),
-                  static_cast<unsigned>(d.faults.active_code));
+  std::size_t used = written > 0 ? static_cast<std::size_t>(written) : text.size();
+  const auto append = [&](const char* format, auto... values) {
+    if (used >= text.size()) return;
+    const int more = std::snprintf(text.data() + used, text.size() - used, format, values...);
+    used = more > 0 ? used + static_cast<std::size_t>(more) : text.size();
+  };
+  if (d.faults.count > 0) {
+    append(" (first: %s %u)", fault_code_name(d.faults.active_code),
+           static_cast<unsigned>(d.faults.active_code));
   }
+  // The controller's state, when it is not the normal one (the bus-off behind a LimpHome).
+  if (d.bus_state != hal::BusState::kErrorActive) append(", bus %s", hal::to_string(d.bus_state));
 }
 
 void EventLog::after_step(std::int64_t now_ns, const firmware::TcuDiagnostics<double>& d,
                           std::span<const hal::CanFrame> /*sent*/) {
   const bool changed = first_ || d.mode != mode_ || d.faults.active_code != fault_code_ ||
-                       d.signals.engaged_gear != gear_;
+                       d.signals.engaged_gear != gear_ || d.bus_state != bus_state_;
   if (first_) origin_ns_ = relative_time_ ? now_ns : 0;
   first_ = false;
   mode_ = d.mode;
   fault_code_ = d.faults.active_code;
   gear_ = d.signals.engaged_gear;
+  bus_state_ = d.bus_state;
   if (!changed || !enabled_) return;
   StatusText status{};
   format_status(d, status);

@@ -47,13 +47,12 @@ void RealtimeStepper::step(std::int64_t now_ns) {
       ++stats.receive_errors;
       break;
     }
-    if (frame.is_error()) {
-      ++stats.error_frames;
-    } else if (is_hil_frame(frame)) {
+    if (is_hil_frame(frame)) {
       ++stats.hil_frames;
-    } else {
-      received_[count++] = frame;
+      continue;
     }
+    if (frame.is_error()) ++stats.error_frames;
+    received_[count++] = frame;
   }
   if (count == received_.size()) ++stats.rx_buffer_full;
   static_cast<void>(port_.step(now_ns, std::span<hal::CanFrame>(received_.data(), count)));
@@ -70,22 +69,35 @@ std::size_t LockstepSession::service() {
       ++stats.receive_errors;
       break;
     }
-    if (frame.is_error()) {
-      ++stats.error_frames;
-      continue;
-    }
     if (is_hil_frame(frame)) {
       ++stats.hil_frames;
       if (frame.id == hil::HIL_Tick::kFrameId && tick(frame)) ++steps;
       continue;
     }
-    if (pending_count_ == pending_.size()) {
-      ++stats.rx_buffer_full;
-      continue;
-    }
-    pending_[pending_count_++] = frame;
+    if (frame.is_error()) ++stats.error_frames;
+    hold(frame);
   }
   return steps;
+}
+
+void LockstepSession::hold(const hal::CanFrame& frame) {
+  if (pending_count_ < pending_.size()) {
+    pending_[pending_count_++] = frame;
+    return;
+  }
+  ++port_.stats().rx_buffer_full;
+  if (!frame.is_error()) return;
+  // A flood must not hide the controller's report (bus-off, restart): the error frame takes
+  // the place of the newest data frame held, whose loss the supervision sees as a gap.
+  for (std::size_t i = pending_count_; i-- > 0;) {
+    if (!pending_[i].is_error()) {
+      std::copy(pending_.begin() + static_cast<std::ptrdiff_t>(i + 1),
+                pending_.begin() + static_cast<std::ptrdiff_t>(pending_count_),
+                pending_.begin() + static_cast<std::ptrdiff_t>(i));
+      pending_[pending_count_ - 1] = frame;
+      return;
+    }
+  }
 }
 
 bool LockstepSession::tick(const hal::CanFrame& frame) {

@@ -32,7 +32,7 @@ struct NamedKind {
   std::string_view name;
   FaultKind kind;
 };
-constexpr std::array<NamedKind, 8> kKinds{{
+constexpr std::array<NamedKind, 15> kKinds{{
     {"drop", FaultKind::drop},
     {"delay", FaultKind::delay},
     {"freeze-counter", FaultKind::freeze_counter},
@@ -41,6 +41,40 @@ constexpr std::array<NamedKind, 8> kKinds{{
     {"ecu-ignores-torque", FaultKind::ecu_ignores_torque},
     {"stuck-sensor", FaultKind::stuck_sensor},
     {"noisy-sensor", FaultKind::noisy_sensor},
+    {"out-of-range", FaultKind::out_of_range},
+    {"slow-clutch", FaultKind::slow_clutch},
+    {"stuck-gear", FaultKind::stuck_gear},
+    {"gear-fails-to-engage", FaultKind::gear_fails_to_engage},
+    {"gear-reports-two-gears", FaultKind::gear_reports_two_gears},
+    {"sensor-gain", FaultKind::sensor_gain},
+    {"selector-override", FaultKind::selector_override},
+}};
+
+// The messages with a raw value outside their DBC range (VehicleFaults::MessageFaults::
+// out_of_range).
+constexpr std::array<NamedMessage, 3> kOutOfRangeMessages{{
+    {can::CLU_ClutchStatus::kName, can::CLU_ClutchStatus::kFrameId},
+    {can::ECU_EngineStatus::kName, can::ECU_EngineStatus::kFrameId},
+    {can::DRV_DriverControls::kName, can::DRV_DriverControls::kFrameId},
+}};
+
+struct NamedPosition {
+  std::string_view name;
+  int value;
+};
+// DRV_DriverControls.SelectorPosition: the DBC's value table, and the letters on the lever.
+constexpr std::array<NamedPosition, 11> kPositions{{
+    {"P", 0},
+    {"R", 1},
+    {"N", 2},
+    {"D", 3},
+    {"M", 4},
+    {"Park", 0},
+    {"Reverse", 1},
+    {"Neutral", 2},
+    {"Drive", 3},
+    {"Manual", 4},
+    {"NotAvailable", 7},
 }};
 
 struct NamedSensor {
@@ -192,6 +226,41 @@ std::optional<Failure> parse_sensor(const Field& field, FaultSpec& spec) {
                                                          "' (one of: ", names, ")"})};
 }
 
+std::optional<Failure> parse_out_of_range_message(const Field& field, FaultSpec& spec) {
+  if (auto failure = parse_message(field, spec)) return failure;
+  for (const NamedMessage& message : kOutOfRangeMessages) {
+    if (message.frame_id == spec.frame_id) return std::nullopt;
+  }
+  const std::string names = names_of(kOutOfRangeMessages);
+  return Failure{field.offset, cat({"'", field.text, "' has no raw value outside its range ",
+                                    "(out-of-range takes one of: ", names, ")"})};
+}
+
+// A selector position by name or as the raw value 0..7.
+std::optional<Failure> parse_position(const Field& field, FaultSpec& spec) {
+  for (const NamedPosition& position : kPositions) {
+    if (iequal(field.text, position.name)) {
+      spec.selector_position = position.value;
+      return std::nullopt;
+    }
+  }
+  std::size_t used = 0;
+  const std::optional<double> number = leading_number(field.text, used);
+  if (number && used == field.text.size()) {
+    if (*number > 7.0 || *number != std::floor(*number)) {
+      return Failure{field.offset, "the selector position must be a whole number 0 to 7"};
+    }
+    spec.selector_position = static_cast<int>(*number);
+    return std::nullopt;
+  }
+  const std::string names = names_of(kPositions);
+  return Failure{
+      field.offset,
+      field.text.empty()
+          ? cat({"missing selector position (0..7 or one of: ", names, ")"})
+          : cat({"unknown selector position '", field.text, "' (0..7 or one of: ", names, ")"})};
+}
+
 // The number of ':' arguments each kind takes (after the kind), and how to read them.
 std::optional<Failure> parse_arguments(const std::vector<Field>& fields, std::size_t end_offset,
                                        FaultSpec& spec) {
@@ -203,6 +272,7 @@ std::optional<Failure> parse_arguments(const std::vector<Field>& fields, std::si
     case FaultKind::drop:
     case FaultKind::freeze_counter:
     case FaultKind::corrupt_crc:
+    case FaultKind::out_of_range:
       wanted = 1;
       usage = "KIND:MESSAGE";
       break;
@@ -216,6 +286,27 @@ std::optional<Failure> parse_arguments(const std::vector<Field>& fields, std::si
       break;
     case FaultKind::ecu_ignores_torque:
       usage = "ecu-ignores-torque";
+      break;
+    case FaultKind::stuck_gear:
+      usage = "stuck-gear";
+      break;
+    case FaultKind::gear_fails_to_engage:
+      usage = "gear-fails-to-engage";
+      break;
+    case FaultKind::gear_reports_two_gears:
+      usage = "gear-reports-two-gears";
+      break;
+    case FaultKind::slow_clutch:
+      wanted = 1;
+      usage = "slow-clutch:XNm/s";
+      break;
+    case FaultKind::sensor_gain:
+      wanted = 2;
+      usage = "sensor-gain:SENSOR:X%";
+      break;
+    case FaultKind::selector_override:
+      wanted = 1;
+      usage = "selector-override:POSITION";
       break;
     case FaultKind::stuck_sensor:
       wanted = 1;
@@ -259,7 +350,34 @@ std::optional<Failure> parse_arguments(const std::vector<Field>& fields, std::si
       }
       return std::nullopt;
     case FaultKind::ecu_ignores_torque:
+    case FaultKind::stuck_gear:
+    case FaultKind::gear_fails_to_engage:
+    case FaultKind::gear_reports_two_gears:
       return std::nullopt;
+    case FaultKind::out_of_range:
+      return parse_out_of_range_message(fields[1], spec);
+    case FaultKind::slow_clutch: {
+      auto slew = parse_quantity(fields[1], "Nm/s", "the slew limit");
+      if (auto* failure = std::get_if<Failure>(&slew)) return *failure;
+      spec.clutch_slew_limit_nm_s = std::get<double>(slew);
+      if (!(spec.clutch_slew_limit_nm_s > 0.0) || spec.clutch_slew_limit_nm_s > 100000.0) {
+        return Failure{fields[1].offset, "the slew limit must be above 0 and at most 100000 Nm/s"};
+      }
+      return std::nullopt;
+    }
+    case FaultKind::sensor_gain: {
+      if (auto failure = parse_sensor(fields[1], spec)) return failure;
+      auto gain = parse_quantity(fields[2], "%", "the gain");
+      if (auto* failure = std::get_if<Failure>(&gain)) return *failure;
+      const double pct = std::get<double>(gain);
+      if (!(pct > 0.0) || pct > 1000.0) {
+        return Failure{fields[2].offset, "the gain must be above 0 and at most 1000 %"};
+      }
+      spec.gain = pct / 100.0;
+      return std::nullopt;
+    }
+    case FaultKind::selector_override:
+      return parse_position(fields[1], spec);
     case FaultKind::stuck_sensor:
       return parse_sensor(fields[1], spec);
     case FaultKind::noisy_sensor: {
@@ -363,6 +481,30 @@ VehicleFaults FaultTimeline::faults_at(std::int64_t now_ns) const {
         break;
       case FaultKind::corrupt_crc:
         faults.messages[spec.frame_id].corrupt_crc = true;
+        break;
+      case FaultKind::out_of_range:
+        faults.messages[spec.frame_id].out_of_range = true;
+        break;
+      case FaultKind::slow_clutch: {
+        double& slew = faults.clutch_slew_limit_nm_s;
+        slew =
+            slew > 0.0 ? std::min(slew, spec.clutch_slew_limit_nm_s) : spec.clutch_slew_limit_nm_s;
+        break;
+      }
+      case FaultKind::stuck_gear:
+        faults.gear_stuck = true;
+        break;
+      case FaultKind::gear_fails_to_engage:
+        faults.gear_fails_to_engage = true;
+        break;
+      case FaultKind::gear_reports_two_gears:
+        faults.gear_reports_two_gears = true;
+        break;
+      case FaultKind::sensor_gain:
+        faults.speed_sensor(spec.sensor).gain *= spec.gain;
+        break;
+      case FaultKind::selector_override:
+        faults.selector_override = spec.selector_position;
         break;
       case FaultKind::stuck_clutch:
         faults.clutch_stuck = true;

@@ -1,7 +1,7 @@
 // What the Linux target says about the TCU: the one-line status (mode, gear, phase, faults)
-// and an event log that prints a line whenever the mode, the active fault or the engaged
-// gear changes. Lines are formatted into a fixed buffer and written with stdio: no
-// allocation while stepping.
+// and an event log that prints a line whenever the mode, the active fault, the engaged gear
+// or the controller's bus state changes. Lines are formatted into a fixed buffer and written with
+// stdio: no allocation while stepping.
 #pragma once
 
 #include <array>
@@ -18,7 +18,8 @@ namespace flyshift::tcu_linux {
 [[nodiscard]] const char* shift_phase_name(firmware::ShiftPhase phase);
 [[nodiscard]] const char* fault_code_name(std::uint16_t code);
 
-// "mode Normal, gear 3, phase Drive, faults 0" or "..., faults 2 (first: EcuMessageLost 257)".
+// "mode Normal, gear 3, phase Drive, faults 0" or "..., faults 2 (first: EcuMessageLost 257)",
+// then ", bus bus-off" (or error-warning, error-passive, restarted) unless error-active.
 using StatusText = std::array<char, 160>;
 void format_status(const firmware::TcuDiagnostics<double>& diagnostics, StatusText& text);
 
@@ -41,6 +42,7 @@ class EventLog final : public StepObserver {
   firmware::OperatingMode mode_ = firmware::OperatingMode::init;
   std::uint16_t fault_code_ = 0;
   int gear_ = 0;
+  hal::BusState bus_state_ = hal::BusState::kErrorActive;
 };
 
 }  // namespace flyshift::tcu_linux

@@ -7,9 +7,15 @@
 //                     are collected until HIL_Tick(k); then one step at
 //                     now = k * HilStepPeriod_us, its frames, then HIL_TickAck(k).
 //
-// The frames of the HIL contract (tick, ack, scenario control and status) and error frames
-// never reach the controller: in SIL it sees vehicle frames only, and HIL must give the same
-// frames. Every frame handed to Tcu::step carries the step's time as its timestamp: the
+// The frames of the HIL contract (tick, ack, scenario control and status) never reach the
+// controller: in SIL it sees the vehicle's frames only, and HIL must give the same frames.
+// Error frames do, in their place among the others, as SIL's TCU node hands them over
+// (sim::ClosedLoopHooks::tcu_controller): SocketCanBus subscribes every error class, so the
+// controller's reports (warning, passive, bus-off, restarted) reach Tcu::step, whose bus
+// state treats every message as lost while bus-off. A full receive buffer never drops an
+// error frame for a data frame (lockstep: it takes the newest data frame's place; real time:
+// what does not fit waits for the next step). Every frame handed to Tcu::step carries the
+// step's time as its timestamp: the
 // kernel stamps with CLOCK_REALTIME, the loop's clock is CLOCK_MONOTONIC (or simulated time
 // in lockstep), and the firmware ignores frames stamped in its future.
 //
@@ -32,14 +38,15 @@ namespace flyshift::tcu_linux {
 inline constexpr std::size_t kRxFramesPerStep = 256;
 
 struct BusStats {
-  std::uint64_t frames_received = 0;  // frames handed to the controller
+  std::uint64_t frames_received = 0;  // frames handed to the controller (error frames too)
   std::uint64_t frames_sent = 0;      // frames the bus accepted
   std::uint64_t send_failures = 0;    // frames the bus refused (queue full, link down)
   std::uint64_t receive_errors = 0;   // receive() failures (e.g. the link went down)
-  std::uint64_t error_frames = 0;     // CAN error frames seen (not given to the controller)
+  std::uint64_t error_frames = 0;     // CAN error frames seen (given to the controller)
   std::uint64_t hil_frames = 0;       // frames of the HIL contract (ticks included)
   std::uint64_t rx_buffer_full = 0;   // real time: steps that left frames for the next one;
                                       // lockstep: frames dropped, more than one step holds
+                                      // (data frames only while there is one to drop)
 };
 
 // Receives a step's diagnostics (the event log, tests).
@@ -120,6 +127,8 @@ class LockstepSession {
  private:
   // One step for a tick; false (and no step) for a frame that is not a readable tick.
   bool tick(const hal::CanFrame& frame);
+  // Keeps a frame for the next tick.
+  void hold(const hal::CanFrame& frame);
 
   TcuPort& port_;
   std::array<hal::CanFrame, kRxFramesPerStep> pending_{};

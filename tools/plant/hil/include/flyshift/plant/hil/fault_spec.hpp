@@ -8,25 +8,43 @@
 //             | "delay:" MESSAGE ":" N "ms"            sent N ms (1..10000) late
 //             | "freeze-counter:" MESSAGE              the alive counter stops
 //             | "corrupt-crc:" MESSAGE                 CRC byte inverted
+//             | "out-of-range:" MESSAGE                one signal beyond its DBC range, E2E
+//                                                       correct (CLU_ClutchStatus capacity,
+//                                                       ECU_EngineStatus pedal,
+//                                                       DRV_DriverControls brake pressure)
 //             | "stuck-clutch" [ ":silent" ]           the clutch actuator stops moving (and
 //                                                       says so, unless silent)
+//             | "slow-clutch:" X "Nm/s"                the clutch actuator slews at most X
+//                                                       N m/s (0 < X <= 100000), unreported
 //             | "ecu-ignores-torque"                   the ECU neither obeys nor acknowledges
 //                                                       torque requests
+//             | "stuck-gear"                           the gear actuator stops moving the fork
+//                                                       (the gear or neutral stays), unreported
+//             | "gear-fails-to-engage"                 it disengages but cannot engage a gear
+//             | "gear-reports-two-gears"               GEA_GearStatus: a gear and neutral at once
+//             | "selector-override:" POSITION          DRV_DriverControls reports POSITION
+//                                                       instead of the driver's selector
 //             | "stuck-sensor:" SENSOR                 the sensor repeats its last reading
 //             | "noisy-sensor:" SENSOR ":" X "rpm"     zero-mean Gaussian noise, sigma X > 0
+//             | "sensor-gain:" SENSOR ":" X "%"        reads X % of the speed (0 < X <= 1000;
+//                                                       a wrong tooth count, a slipping wheel)
 //   MESSAGE  := a message the plant sends, by its DBC name (any letter case):
 //               CLU_ClutchStatus ECU_EngineData SPD_PrimarySpeed GEA_GearStatus
 //               ECU_EngineStatus SPD_OutputSpeed SPD_FlywheelSpeed DRV_DriverControls
 //   SENSOR   := engine | primary | output | flywheel
+//   POSITION := P | R | N | D | M | NotAvailable (the DBC's names, any letter case) or the
+//               raw value 0..7 (5 and 6 are undefined)
 //   START, END := a decimal number of seconds of simulated time, optionally with the unit
 //               "s" or "ms" (5.6, 5.6s, 5600ms); END > START
 //
 // Examples: drop:ECU_EngineData@5.6   delay:SPD_OutputSpeed:20ms@3-4.5   stuck-clutch@6
-//           noisy-sensor:output:2rpm@5   corrupt-crc:GEA_GearStatus@4
+//           noisy-sensor:output:2rpm@5   corrupt-crc:GEA_GearStatus@4   slow-clutch:300Nm/s@0.5
+//           sensor-gain:output:130%@0.5   selector-override:R@1.5   gear-reports-two-gears@1.5
 //
 // A fault acts from the first control step at or after START (before the step's frames are
 // sent, as SIL's before_step hook) and is cleared at the first step at or after END.
-// Several specs combine (two faults of one message both act).
+// Several specs combine (two faults of one message both act; of two slow clutches the slower
+// acts, two gains on one sensor multiply, of two selector overrides the later spec's acts).
 #pragma once
 
 #include <cstddef>
@@ -51,6 +69,13 @@ enum class FaultKind : std::uint8_t {
   ecu_ignores_torque,
   stuck_sensor,
   noisy_sensor,
+  out_of_range,
+  slow_clutch,
+  stuck_gear,
+  gear_fails_to_engage,
+  gear_reports_two_gears,
+  sensor_gain,
+  selector_override,
 };
 
 struct FaultSpec {
@@ -60,6 +85,9 @@ struct FaultSpec {
   bool silent = false;         // stuck-clutch:silent (the actuator does not report it)
   SpeedSensor sensor = SpeedSensor::engine;
   double noise_rpm = 0.0;
+  double gain = 1.0;                    // sensor-gain, as a factor (130 % -> 1.3)
+  double clutch_slew_limit_nm_s = 0.0;  // slow-clutch
+  int selector_position = -1;           // selector-override, the raw value 0..7
   std::int64_t start_ns = 0;
   std::optional<std::int64_t> end_ns;  // none: until the end of the run
   std::string text;                    // the spec as given
