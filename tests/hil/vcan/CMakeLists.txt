@@ -125,7 +125,7 @@ else()
 endif()
 
 set(hal_sources)
-foreach(library flyshift_hal_log)
+foreach(library flyshift_hal_log flyshift_hal_linux)
   get_target_property(sources ${library} SOURCES)
   get_target_property(source_dir ${library} SOURCE_DIR)
   list(TRANSFORM sources PREPEND "${source_dir}/")
@@ -134,7 +134,10 @@ endforeach()
 
 add_executable(flyshift-test-hil
   hil_test.cpp
+  fault_matrix_test.cpp
   hil_processes.cpp
+  hil_run.cpp
+  tick_node.cpp
   ${PROJECT_SOURCE_DIR}/tests/vcan/child_process.cpp
   ${hal_sources})
 target_include_directories(flyshift-test-hil PRIVATE ${PROJECT_SOURCE_DIR}/tests/vcan)

@@ -2,6 +2,8 @@
 // kernel's SocketCAN, compared with in-process SIL (flyshift-sim closed-loop), with
 // python-can and can-utils' candump on the same bus as independent participants.
 //
+// The fault matrix over vcan is in fault_matrix_test.cpp.
+//
 // Each test case runs in its own User-Mode Linux here (tools/vcan/run-with-vcan), one CPU:
 // every process of a test shares it, and a system call costs tens to hundreds of
 // microseconds (more when the host is busy). The lockstep runs are deterministic however
@@ -19,88 +21,13 @@
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/hal/candump_log.hpp"
 #include "hil_processes.hpp"
+#include "hil_run.hpp"
 #include "vcan_environment.hpp"
 
 namespace flyshift::hil_test {
 namespace {
 
 using vcan_test::vcan0;
-
-const std::string kPlant = FLYSHIFT_HIL_PLANT;
-const std::string kTcu = FLYSHIFT_HIL_TCU;
-const std::string kSim = FLYSHIFT_HIL_SIM;
-const std::string kUpshift = std::string(FLYSHIFT_HIL_SCENARIOS) + "/upshift.toml";
-const std::string kShort = std::string(FLYSHIFT_HIL_DATA) + "/upshift_short.toml";
-constexpr std::int64_t kStepNs = 1'000'000;
-
-std::string test_name() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string(info->test_suite_name()) + "-" + info->name();
-  std::replace(name.begin(), name.end(), '/', '-');
-  return name;
-}
-
-// A test's directory, the calibration file for its scenario and its TCU.
-class HilRun {
- public:
-  // `options`: scenario overrides (--strategy S) for the calibration and every plant run.
-  explicit HilRun(const std::string& scenario, std::vector<std::string> options = {})
-      : scenario_(scenario), options_(std::move(options)), dir_(scratch_dir(test_name())) {
-    EXPECT_FALSE(dir_.empty());
-    std::vector<std::string> argv{kPlant, scenario_, "--write-calibration",
-                                  path("calibration.toml")};
-    argv.insert(argv.end(), options_.begin(), options_.end());
-    const Output written = run(argv);
-    EXPECT_EQ(written.status, 0) << written.text;
-  }
-
-  [[nodiscard]] std::string path(const std::string& file) const { return dir_ + "/" + file; }
-  [[nodiscard]] const std::string& scenario() const { return scenario_; }
-
-  // flyshift-tcu on the bus, ready.
-  [[nodiscard]] std::unique_ptr<Background> start_tcu(std::vector<std::string> extra = {}) const {
-    std::vector<std::string> argv{
-        kTcu, "--can", vcan0(), "--calibration", path("calibration.toml"), "--quiet"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    auto tcu = std::make_unique<Background>(argv);
-    EXPECT_TRUE(tcu->wait_for("ready on", 60'000)) << tcu->output_so_far();
-    return tcu;
-  }
-
-  [[nodiscard]] Output plant(std::vector<std::string> extra) const {
-    std::vector<std::string> argv{kPlant, scenario_, "--can", vcan0()};
-    argv.insert(argv.end(), options_.begin(), options_.end());
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    return run(argv);
-  }
-
- private:
-  std::string scenario_;
-  std::vector<std::string> options_;
-  std::string dir_;
-};
-
-// candump -L of the bus into a file, listening before it returns; with a receive buffer of
-// 8 MB, and DROPCOUNT lines should it lose frames all the same.
-std::unique_ptr<Background> start_candump(const std::string& file) {
-  auto candump = std::make_unique<Background>(
-      std::vector<std::string>{"candump", "-L", "-d", "-r", "8388608", vcan0()}, file);
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const Output sent = run({"cansend", vcan0(), "7F0#"});
-    EXPECT_EQ(sent.status, 0) << sent.text;
-    if (candump->wait_for("7F0#", 300)) return candump;
-  }
-  ADD_FAILURE() << "candump never printed a probe frame: " << candump->output_so_far();
-  return candump;
-}
-
-std::vector<LoggedFrame> load(const std::string& path) {
-  std::vector<std::string> errors;
-  std::vector<LoggedFrame> log = read_candump(path, errors);
-  EXPECT_TRUE(errors.empty()) << errors.front();
-  EXPECT_FALSE(log.empty()) << path;
-  return log;
-}
 
 // ---- Lockstep: SIL's TCU frames, bit for bit ------------------------------------------
 
@@ -241,193 +168,6 @@ TEST(Lockstep, SigtermEndsTheRunWithTheReportAndACompleteLog) {
   std::string header;
   EXPECT_TRUE(std::getline(csv, header)) << "the trajectory is committed on SIGTERM";
 }
-
-// ---- Fault injection: the TCU's reaction, from candump's recording ---------------------
-
-struct Reaction {
-  const char* spec;
-  int mode;                // the least severe mode the TCU must report after the fault
-  const char* fault_flag;  // a TCU_Faults flag it must set, or nullptr
-  bool recovers;           // back to Normal by the end (the fault is transient)
-  bool shift_completes;    // the 1 -> 2 shift still ends in gear 2
-  bool candump;            // judged from candump's recording (else from the plant's)
-  const char* t_end = "2";
-  const char* strategy = "max_power";
-};
-
-void PrintTo(const Reaction& r, std::ostream* os) {
-  *os << r.spec;
-}
-
-class FaultReaction : public ::testing::TestWithParam<Reaction> {};
-
-// TCU_Status modes and TCU_Faults flags by step, from a lockstep log.
-struct TcuTimeline {
-  std::vector<std::pair<std::int64_t, int>> modes;  // step, TcuOperatingMode
-  std::vector<std::pair<std::int64_t, can::TCU_Faults::Raw>> faults;
-  std::vector<std::pair<std::int64_t, int>> gears;  // step, GearCurrent
-  std::vector<std::int64_t> intervention_steps;     // TCU_EngineRequest with a request
-};
-
-TcuTimeline timeline_of(const std::map<std::int64_t, std::vector<hal::CanFrame>>& steps) {
-  TcuTimeline t;
-  for (const auto& [step, frames] : steps) {
-    for (const hal::CanFrame& f : frames) {
-      if (f.id == can::TCU_Status::kFrameId) {
-        EXPECT_TRUE(can::TCU_Status::e2e_crc_ok(f.payload()));
-        can::TCU_Status::Raw m{};
-        EXPECT_TRUE(can::TCU_Status::unpack(f.payload(), m).frame_done());
-        t.modes.emplace_back(step, m.TcuOperatingMode);
-        t.gears.emplace_back(step, m.GearCurrent);
-      } else if (f.id == can::TCU_Faults::kFrameId) {
-        EXPECT_TRUE(can::TCU_Faults::e2e_crc_ok(f.payload()));
-        can::TCU_Faults::Raw m{};
-        EXPECT_TRUE(can::TCU_Faults::unpack(f.payload(), m).frame_done());
-        t.faults.emplace_back(step, m);
-      } else if (f.id == can::TCU_EngineRequest::kFrameId) {
-        can::TCU_EngineRequest::Raw m{};
-        EXPECT_TRUE(can::TCU_EngineRequest::unpack(f.payload(), m).frame_done());
-        if (m.TorqueInterventionMode != 0) t.intervention_steps.push_back(step);
-      }
-    }
-  }
-  return t;
-}
-
-bool flag_set(const can::TCU_Faults::Raw& m, const std::string& name) {
-  const std::vector<std::pair<const char*, std::uint8_t>> flags{
-      {"FaultEcuComms", m.FaultEcuComms},         {"FaultClutchComms", m.FaultClutchComms},
-      {"FaultGearComms", m.FaultGearComms},       {"FaultSpeedSensors", m.FaultSpeedSensors},
-      {"FaultDriverComms", m.FaultDriverComms},   {"FaultClutchActuator", m.FaultClutchActuator},
-      {"FaultGearActuator", m.FaultGearActuator}, {"FaultShiftTimeout", m.FaultShiftTimeout}};
-  for (const auto& [flag, value] : flags)
-    if (name == flag) return value != 0U;
-  return false;
-}
-
-int severity(int mode) {
-  return mode == 0 ? -1 : mode - 1;  // Normal 0, Degraded 1, LimpHome 2, SafeState 3
-}
-
-// The short up-shift (the 1 -> 2 shift from 1.0 s to 2.8 s), the fault at 1.5 s, mid-shift;
-// 2 s in all unless the case needs longer. Message faults are found stale after three
-// cycles, and the mode shows in the next TCU_Status (every 20 ms): expected within
-// 3 cycles + 20 ms + 2 steps of the fault. Two of the cases are judged from what candump -L
-// recorded, which must be the plant's own recording frame for frame.
-TEST_P(FaultReaction, AsTheReadmesTableSays) {
-  const Reaction& r = GetParam();
-  HilRun hil(kShort, {"--strategy", r.strategy});
-  std::unique_ptr<Background> candump;
-  if (r.candump) candump = start_candump(hil.path("candump.log"));
-  auto tcu = hil.start_tcu({"--lockstep"});
-  const Output plant = hil.plant(
-      {"--lockstep", "--t-end", r.t_end, "--fault", r.spec, "--record", hil.path("hil.log")});
-  static_cast<void>(tcu->stop());
-  // The safety invariants held throughout (the plant's exit status says so too).
-  ASSERT_EQ(plant.status, 0) << plant.text;
-  EXPECT_EQ(report_figures(plant.text).violations, 0U) << plant.text;
-
-  const std::vector<LoggedFrame> own = load(hil.path("hil.log"));
-  std::vector<LoggedFrame> recorded = own;
-  if (r.candump) {
-    // Under UML candump trails the run: let it write what its socket still holds.
-    for (int i = 0; i < 1200 && candump->lines() < own.size(); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    static_cast<void>(candump->stop());
-    {
-      std::ifstream file(hil.path("candump.log"));
-      hal::CandumpReader reader(file);
-      hal::CandumpRecord record;
-      while (reader.next(record)) {
-      }
-      EXPECT_EQ(reader.dropped_frames(), 0U) << "candump lost frames (DROPCOUNT lines)";
-    }
-    recorded = load(hil.path("candump.log"));
-    recorded.erase(std::remove_if(recorded.begin(), recorded.end(),
-                                  [](const LoggedFrame& f) { return f.frame.id == 0x7F0; }),
-                   recorded.end());
-    ASSERT_EQ(recorded.size(), own.size());
-    for (std::size_t i = 0; i < own.size(); ++i)
-      ASSERT_TRUE(recorded[i].frame.same_content(own[i].frame))
-          << "frame " << i << ": candump " << frame_text(recorded[i].frame) << ", plant "
-          << frame_text(own[i].frame);
-  }
-
-  const TcuTimeline t = timeline_of(steps_by_tick(recorded));
-  const std::int64_t fault_step = std::string(r.spec).find("@0") != std::string::npos ? 0 : 1500;
-  const std::int64_t deadline = fault_step + 3 * 10 + 20 + 2;
-  int worst_after = 1;
-  std::int64_t reached_at = -1;
-  for (const auto& [step, mode] : t.modes) {
-    if (step < fault_step) {
-      if (step > 100) {
-        EXPECT_EQ(mode, 1) << "Normal before the fault, step " << step;
-      }
-      continue;
-    }
-    if (severity(mode) > severity(worst_after)) worst_after = mode;
-    if (reached_at < 0 && severity(mode) >= severity(r.mode)) reached_at = step;
-  }
-  EXPECT_GE(severity(worst_after), severity(r.mode))
-      << "worst mode after the fault " << worst_after;
-  if (r.mode != 1) {
-    EXPECT_GE(reached_at, fault_step);
-    // Speed plausibility needs the stuck reading to drift away from the others first.
-    if (std::string(r.spec).rfind("stuck-sensor", 0) != 0) {
-      EXPECT_LE(reached_at, deadline);
-    }
-  } else {
-    EXPECT_EQ(worst_after, 1) << "the TCU stays Normal";
-  }
-  if (r.fault_flag != nullptr) {
-    bool seen = false;
-    for (const auto& [step, m] : t.faults)
-      seen = seen || (step >= fault_step && flag_set(m, r.fault_flag));
-    EXPECT_TRUE(seen) << r.fault_flag << " never set\n" << plant.text;
-  } else if (r.mode == 1) {
-    for (const auto& [step, m] : t.faults)
-      EXPECT_EQ(m.ActiveFaultCount, 0U) << "no fault at step " << step;
-  }
-  ASSERT_FALSE(t.modes.empty());
-  if (r.recovers) {
-    EXPECT_EQ(t.modes.back().second, 1) << "Normal again at the end";
-  }
-  if (r.shift_completes) {
-    EXPECT_EQ(t.gears.back().second, 2) << "the shift ends in gear 2";
-  }
-  if (std::string(r.spec).rfind("ecu-ignores-torque", 0) == 0) {
-    // The TCU asks, gets no acknowledgement within ack_timeout_s (60 ms) and shifts with
-    // the clutch alone: its requests stop after the timeout.
-    ASSERT_FALSE(t.intervention_steps.empty()) << plant.text;
-    EXPECT_LE(t.intervention_steps.back() - t.intervention_steps.front(), 60 + 10 + 1);
-  }
-}
-
-INSTANTIATE_TEST_SUITE_P(
-    Lockstep, FaultReaction,
-    ::testing::Values(
-        Reaction{"drop:ECU_EngineData@1.5", 3, "FaultEcuComms", false, false, true},
-        Reaction{"drop:ECU_EngineStatus@1.5", 2, "FaultEcuComms", false, false, false},
-        Reaction{"drop:CLU_ClutchStatus@1.5", 3, "FaultClutchComms", false, false, false},
-        Reaction{"drop:SPD_FlywheelSpeed@1.5", 2, "FaultSpeedSensors", false, false, false},
-        Reaction{"drop:DRV_DriverControls@1.5", 2, "FaultDriverComms", false, false, false},
-        Reaction{"corrupt-crc:GEA_GearStatus@1.5", 3, "FaultGearComms", false, false, true},
-        Reaction{"freeze-counter:CLU_ClutchStatus@1.5", 3, "FaultClutchComms", false, false, false},
-        // The delayed frames stop for 40 ms, then come again (old): LimpHome, then Normal.
-        Reaction{"delay:SPD_OutputSpeed:40ms@1.5", 3, nullptr, true, false, false},
-        Reaction{"stuck-clutch@1.5", 3, "FaultClutchActuator", false, false, false},
-        // Found implausible once the stuck reading has drifted from the others (~0.6 s).
-        Reaction{"stuck-sensor:output@1.5", 2, "FaultSpeedSensors", false, false, false, "3"},
-        Reaction{"noisy-sensor:output:2rpm@0", 1, nullptr, true, true, false, "3"},
-        // min_slip asks the ECU for torque during the shift (max_power up shifts do not).
-        Reaction{"ecu-ignores-torque@0", 1, nullptr, true, true, false, "4", "min_slip"}),
-    [](const ::testing::TestParamInfo<Reaction>& param) {
-      std::string name = param.param.spec;
-      for (char& c : name)
-        if (std::isalnum(static_cast<unsigned char>(c)) == 0) c = '_';
-      return name;
-    });
 
 // ---- python-can: a tester plays the driver ---------------------------------------------
 
