@@ -422,7 +422,7 @@ TEST(FaultMatrix, BusAndActuatorRowsOverVcan) {
        "3", "max_power", 0, Node::babbler},
       // README: LimpHome at once (1 ms), Normal again when the messages are back.
       {"bus-off at 1.5 s, restarted at 1.7 s", kLimpHome, "FaultClutchComms", true, true, false,
-       "4", "max_power", 1, Node::bus_off},
+       "3", "max_power", 1, Node::bus_off},
       // README: LimpHome, the last valid gear kept (21 ms).
       {"gear-reports-two-gears@1.5", kLimpHome, "FaultGearComms", false, false, false, "1.7",
        "max_power", 21},
