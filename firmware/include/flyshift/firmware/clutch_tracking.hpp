@@ -9,6 +9,7 @@
 // commands a capacity (a Hold command makes the model follow the reports).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "flyshift/firmware/calibration.hpp"
@@ -21,7 +22,7 @@ class ClutchTracking {
  public:
   void configure(const Calibration<Scalar>& c) {
     error_nm_ = c.clutch_tracking_error_nm;
-    time_ns_ = static_cast<std::int64_t>(to_double(c.clutch_tracking_time_s) * 1e9 + 0.5);
+    time_ns_ = std::llround(to_double(c.clutch_tracking_time_s) * 1e9);
     reset();
   }
   void reset() {

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 
 #include "flyshift/firmware/calibration.hpp"
@@ -62,7 +63,7 @@ class SpeedPlausibility {
     tolerance_rad_s_ = c.speed_plausibility_tolerance_rad_s;
     tolerance_ratio_ = c.speed_plausibility_tolerance_ratio;
     const double steps = to_double(c.speed_plausibility_time_s) / to_double(c.step_s);
-    limit_ = 2 * max_of(static_cast<int>(steps + 0.5), 1);
+    limit_ = 2 * max_of(static_cast<int>(std::lround(steps)), 1);
     reset();
   }
   void reset() {
