@@ -2,7 +2,8 @@
 #   flyshift::hal        firmware-clean core: CanFrame, CanBus, CanFilter, BusState, Clock,
 #                        MemoryBus. Header-only, checked under the firmware flags; no Linux header.
 #   flyshift::hal_linux  Linux backends: SocketCanBus and HostClock (CLOCK_MONOTONIC).
-#   flyshift::hal_log    candump log reader and writer (host side: std::string, iostreams).
+#   flyshift::hal_log    CAN logs (host side): candump reader and writer, Vector ASC reader and
+#                        writer, gzip and file byte sources, the format-detecting CanLogReader.
 
 # Header-only on purpose: a static library built with -fno-rtti cannot hold polymorphic
 # classes (CanBus, MemoryBusNode) that RTTI host code derives from or instantiates (the
@@ -25,6 +26,13 @@ endif()
 if(CMAKE_CROSSCOMPILING)
   return()  # the log tools are host code
 endif()
-add_library(flyshift_hal_log STATIC src/candump_log.cpp)
-target_link_libraries(flyshift_hal_log PUBLIC flyshift::hal PRIVATE flyshift::warnings)
+find_package(ZLIB REQUIRED GLOBAL)  # GLOBAL: the HIL tests rebuild hal_log in their own directory
+add_library(flyshift_hal_log STATIC
+  src/byte_source.cpp
+  src/gzip_byte_source.cpp
+  src/line_reader.cpp
+  src/candump_log.cpp
+  src/asc_log.cpp
+  src/can_log_reader.cpp)
+target_link_libraries(flyshift_hal_log PUBLIC flyshift::hal PRIVATE ZLIB::ZLIB flyshift::warnings)
 add_library(flyshift::hal_log ALIAS flyshift_hal_log)

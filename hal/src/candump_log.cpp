@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
-#include <istream>
 #include <limits>
 #include <ostream>
 #include <utility>
@@ -15,7 +14,6 @@ constexpr std::uint32_t kCanErrFlag = 0x20000000U;  // linux/can.h CAN_ERR_FLAG
 constexpr std::uint8_t kNotHex = 0xFFU;
 constexpr std::uint8_t kFdFlagBrs = 0x1U;  // linux/can.h CANFD_BRS
 constexpr std::uint8_t kFdFlagEsi = 0x2U;  // linux/can.h CANFD_ESI
-constexpr std::size_t kErrorLineExcerpt = 200;
 constexpr std::int64_t kMaxTimestampSeconds =
     (std::numeric_limits<std::int64_t>::max() - 999'999'999) / 1'000'000'000;
 
@@ -196,10 +194,84 @@ CandumpLineKind parse_drop_count(Cursor cursor, CandumpLineInfo& info, CandumpLi
   return CandumpLineKind::kDropCount;
 }
 
+// The common line, `(SECONDS.UUUUUU) IFACE III#DD..` or with an 8-digit extended id, parsed
+// in one pass without per-character bounds checks: most of what a log reader costs. Any
+// other shape (or anything odd) returns false, and the general parser below decides, so
+// the fast path accepts only lines that the general one reads to the same frame.
+bool parse_common_line(std::string_view line, CanFrame& frame, CandumpLineInfo& info) {
+  const char* p = line.data();
+  const char* const end = p + line.size();
+  if (end != p && end[-1] == '\r') return false;
+  // Shortest: "(0.000000) i 123#" = 17 characters.
+  if (line.size() < 17 || *p != '(') return false;
+  ++p;
+  std::int64_t seconds = 0;
+  const char* digits_begin = p;
+  while (p < end && is_digit(*p))
+    seconds = seconds * 10 + (*p++ - '0');
+  const std::ptrdiff_t second_digits = p - digits_begin;
+  if (second_digits == 0 || second_digits > 10 || seconds > kMaxTimestampSeconds) return false;
+  if (end - p < 9 || *p != '.') return false;
+  std::int64_t micros = 0;
+  for (int k = 1; k <= 6; ++k) {
+    if (!is_digit(p[k])) return false;
+    micros = micros * 10 + (p[k] - '0');
+  }
+  p += 7;
+  if (*p != ')' || p[1] != ' ') return false;
+  p += 2;
+  const char* interface_begin = p;
+  while (p < end && *p != ' ') {
+    if (*p == '\t') return false;
+    ++p;
+  }
+  if (p == interface_begin || p == end) return false;
+  info.interface = {interface_begin, static_cast<std::size_t>(p - interface_begin)};
+  ++p;
+  std::uint32_t id = 0;
+  const char* id_begin = p;
+  while (p < end) {
+    const std::uint8_t digit = hex_value(*p);
+    if (digit == kNotHex) break;
+    id = (id << 4U) | digit;
+    ++p;
+    if (p - id_begin > 8) return false;
+  }
+  if (p == end || *p != '#') return false;
+  const std::ptrdiff_t id_digits = p - id_begin;
+  std::uint8_t flags = 0;
+  if (id_digits == 3) {
+    if (id > kStandardIdMask) return false;
+  } else if (id_digits == 8) {
+    if (id > kExtendedIdMask) return false;  // also the error flag
+    flags = static_cast<std::uint8_t>(CanFlag::kExtended);
+  } else {
+    return false;
+  }
+  ++p;
+  const auto hex_chars = static_cast<std::size_t>(end - p);
+  if (hex_chars > 2 * kClassicMaxLength || (hex_chars & 1U) != 0U) return false;
+  const std::size_t length = hex_chars / 2;
+  for (std::size_t k = 0; k < length; ++k) {
+    const std::uint8_t high = hex_value(p[2 * k]);
+    const std::uint8_t low = hex_value(p[2 * k + 1]);
+    if (high == kNotHex || low == kNotHex) return false;
+    frame.data[k] = static_cast<std::uint8_t>((high << 4U) | low);
+  }
+  frame.timestamp_ns = seconds * 1'000'000'000 + micros * 1000;
+  frame.id = id;
+  frame.flags = flags;
+  frame.length = static_cast<std::uint8_t>(length);
+  info.direction = CandumpDirection::kUnknown;
+  info.dropped_frames = 0;
+  return true;
+}
+
 }  // namespace
 
 CandumpLineKind parse_candump_line(std::string_view line, CanFrame& frame, CandumpLineInfo& info,
                                    CandumpLineError& error) {
+  if (parse_common_line(line, frame, info)) return CandumpLineKind::kFrame;
   if (!line.empty() && line.back() == '\r') {
     line.remove_suffix(1);
   }
@@ -447,85 +519,26 @@ std::size_t format_candump_line(const CanFrame& frame, std::string_view interfac
 }
 
 CandumpReader::CandumpReader(std::istream& input, std::size_t buffer_bytes)
-    : input_(&input), buffer_(std::max<std::size_t>(buffer_bytes, 256)) {}
+    : owned_source_(std::make_unique<StreamByteSource>(input)),
+      lines_(*owned_source_, buffer_bytes) {}
 
-bool CandumpReader::refill() {
-  if (eof_) {
-    return false;
-  }
-  // Keep the partial line at the front, fill the rest.
-  if (begin_ > 0) {
-    std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
-    end_ -= begin_;
-    begin_ = 0;
-  }
-  if (end_ == buffer_.size()) {
-    return false;
-  }
-  input_->read(buffer_.data() + end_, static_cast<std::streamsize>(buffer_.size() - end_));
-  const auto got = static_cast<std::size_t>(input_->gcount());
-  end_ += got;
-  if (!*input_) {
-    eof_ = true;
-    if (input_->bad()) {
-      io_failed_ = true;
-    }
-  }
-  return got > 0;
-}
-
-bool CandumpReader::next_line(std::string_view& line) {
-  for (;;) {
-    const char* start = buffer_.data() + begin_;
-    const auto* newline = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
-    if (newline != nullptr) {
-      const auto length = static_cast<std::size_t>(newline - start);
-      line = {start, length};
-      begin_ += length + 1;
-      ++line_number_;
-      return true;
-    }
-    if (end_ - begin_ == buffer_.size()) {
-      // A line longer than the whole buffer: report it, then drop bytes up to its end.
-      ++line_number_;
-      report({start, std::min<std::size_t>(end_ - begin_, kErrorLineExcerpt)}, 1,
-             "line longer than the read buffer");
-      begin_ = end_;
-      for (;;) {
-        if (!refill()) {
-          return false;
-        }
-        const auto* rest = static_cast<const char*>(std::memchr(buffer_.data(), '\n', end_));
-        if (rest != nullptr) {
-          begin_ = static_cast<std::size_t>(rest - buffer_.data()) + 1;
-          break;
-        }
-        begin_ = end_;
-      }
-      continue;
-    }
-    if (!refill()) {
-      if (begin_ == end_) {
-        return false;
-      }
-      line = {buffer_.data() + begin_, end_ - begin_};  // last line without '\n'
-      begin_ = end_;
-      ++line_number_;
-      return true;
-    }
-  }
-}
+CandumpReader::CandumpReader(ByteSource& source, std::size_t buffer_bytes)
+    : lines_(source, buffer_bytes) {}
 
 bool CandumpReader::next(CandumpRecord& record) {
   std::string_view line;
   CandumpLineInfo info;
   CandumpLineError error;
-  while (next_line(line)) {
+  while (lines_.next(line)) {
+    if (lines_.too_long()) {
+      errors_.report(lines_.line_number(), line, 1, "line longer than the read buffer");
+      continue;
+    }
     switch (parse_candump_line(line, record.frame, info, error)) {
       case CandumpLineKind::kFrame:
         record.interface = info.interface;
         record.direction = info.direction;
-        record.line_number = line_number_;
+        record.line_number = lines_.line_number();
         ++frames_read_;
         return true;
       case CandumpLineKind::kDropCount:
@@ -534,26 +547,11 @@ bool CandumpReader::next(CandumpRecord& record) {
       case CandumpLineKind::kBlank:
         break;
       case CandumpLineKind::kError:
-        report(line, error.column, error.reason);
+        errors_.report(lines_.line_number(), line, error.column, error.reason);
         break;
     }
   }
   return false;
-}
-
-void CandumpReader::report(std::string_view line, std::size_t column, std::string_view reason) {
-  ++error_count_;
-  if (!error_handler_ && errors_.size() >= kMaxKeptErrors) {
-    return;
-  }
-  CandumpError error{line_number_, column, std::string(reason),
-                     std::string(line.substr(0, kErrorLineExcerpt))};
-  if (error_handler_) {
-    error_handler_(error);
-  }
-  if (errors_.size() < kMaxKeptErrors) {
-    errors_.push_back(std::move(error));
-  }
 }
 
 bool CandumpWriter::write(const CanFrame& frame, std::string_view interface,

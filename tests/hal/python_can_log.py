@@ -2,6 +2,9 @@
 """python-can's candump log reader and writer, as an independent check of ours.
 
     python_can_log.py read FILE    reads FILE with can.CanutilsLogReader, prints each message
+    python_can_log.py read-any FILE...  reads each FILE with can.LogReader (the reader its
+                                   suffix names: .log candump, .asc Vector ASC, .gz either
+                                   compressed), each file's messages after a line "# FILE"
     python_can_log.py write FILE   writes a fixed set of messages with can.CanutilsLogWriter
                                    to FILE and prints them
 
@@ -50,6 +53,12 @@ def main(argv):
     if mode == "read":
         for msg in can.CanutilsLogReader(path):
             print(describe(msg))
+        return 0
+    if mode == "read-any":
+        for name in argv[2:]:
+            print("# " + name)
+            for msg in can.LogReader(name):
+                print(describe(msg))
         return 0
     if mode == "write":
         writer = can.CanutilsLogWriter(path, channel="vcan0")

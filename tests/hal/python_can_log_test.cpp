@@ -1,19 +1,22 @@
-// Our candump reader and writer against python-can's (Debian's python3-can, run with
-// /usr/bin/python3), an independent implementation of the same format: each reads what
-// the other writes, and both describe the frames in one text form to compare.
+// Our candump and ASC readers and our candump writer against python-can's (Debian's python3-can,
+// run with /usr/bin/python3), an independent implementation of the same format: each reads what the
+// other writes, and both describe the frames in one text form to compare.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "flyshift/hal/can_log_reader.hpp"
 #include "flyshift/hal/candump_log.hpp"
 
 namespace flyshift::hal {
@@ -171,6 +174,82 @@ TEST_F(PythonCanLog, PythonCanReadsWhatWeWrite) {
     ours.push_back(describe(frame));
   }
   expect_same(ours, run_python("read", path_));
+}
+
+}  // namespace
+}  // namespace flyshift::hal
+
+namespace flyshift::hal {
+namespace {
+
+// Every candump and ASC log of ../shared/can-logs (real recordings and python-can's own
+// test files: classic, FD, remote and error frames, header variants, gzip) reads to the
+// same frames as python-can's can.LogReader gives. One difference is python-can's, not ours:
+// it marks a remote frame logged on a CANFD line as FD and remote at once, which no CAN
+// frame is (FD has no remote frames); our reader makes it the classic remote frame it is.
+TEST(SharedCanLogs, EveryLogReadsAsPythonCanReadsIt) {
+  const std::filesystem::path root(FLYSHIFT_CAN_LOGS_DIR);
+  if (!std::filesystem::is_directory(root)) GTEST_SKIP() << "no logs at " << root;
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(root)) {
+    const std::string name = entry.path().filename().string();
+    if (name.ends_with(".log") || name.ends_with(".asc") || name.ends_with(".asc.gz")) {
+      files.push_back(entry.path());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 10U) << "expected the ASC files of python-can and the ICSim log";
+  // One python run for all the files (its start-up costs more than reading them).
+  std::string names;
+  for (const auto& file : files)
+    names += " '" + file.string() + "'";
+  const std::string command =
+      std::string("/usr/bin/python3 ") + FLYSHIFT_PYTHON_CAN_LOG + " read-any" + names;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr) << command;
+  std::map<std::string, std::vector<Description>> by_file;
+  std::vector<Description>* current = nullptr;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), static_cast<int>(buffer.size()), pipe) != nullptr) {
+    std::string line(buffer.data());
+    if (!line.empty() && line.back() == '\n') line.pop_back();
+    if (line.starts_with("# ")) {
+      current = &by_file[line.substr(2)];
+      continue;
+    }
+    ASSERT_NE(current, nullptr) << line;
+    current->push_back(parse_description(line));
+  }
+  ASSERT_EQ(::pclose(pipe), 0) << command << " failed (is python3-can installed?)";
+  std::size_t total = 0;
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.string());
+    std::vector<Description>& theirs = by_file[file.string()];
+    for (Description& d : theirs) {
+      // "ID FLAGS ..." with FLAGS holding 'r': keep x and r only.
+      const std::size_t id_end = d.rest.find(' ');
+      const std::size_t flags_end = d.rest.find(' ', id_end + 1);
+      std::string flags = d.rest.substr(id_end + 1, flags_end - id_end - 1);
+      if (flags.find('r') == std::string::npos) continue;
+      std::erase_if(flags, [](char c) { return c != 'x' && c != 'r'; });
+      d.rest = d.rest.substr(0, id_end + 1) + flags + d.rest.substr(flags_end);
+    }
+    CanLogReader reader(file.string());
+    ASSERT_TRUE(reader.ok()) << reader.open_error();
+    CandumpRecord record;
+    std::vector<Description> ours;
+    while (reader.next(record))
+      ours.push_back(describe(record.frame));
+    EXPECT_EQ(reader.error_count(), 0U)
+        << (reader.errors().empty()
+                ? ""
+                : reader.errors().front().reason + ": " + reader.errors().front().line);
+    EXPECT_FALSE(reader.io_failed()) << reader.io_error();
+    EXPECT_FALSE(ours.empty());
+    expect_same(ours, theirs);
+    total += ours.size();
+  }
+  EXPECT_GT(total, 6158U);  // the ICSim recording alone has 6158
 }
 
 }  // namespace

@@ -31,12 +31,15 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "flyshift/hal/byte_source.hpp"
 #include "flyshift/hal/can_frame.hpp"
+#include "flyshift/hal/line_reader.hpp"
 
 namespace flyshift::hal {
 
@@ -84,55 +87,44 @@ struct CandumpRecord {
   std::uint64_t line_number = 0;  // 1-based
 };
 
-struct CandumpError {
-  std::uint64_t line_number = 0;  // 1-based
-  std::size_t column = 0;         // 1-based
-  std::string reason;
-  std::string line;  // the offending line, cut at 200 chars
-};
+using CandumpError = LogLineError;
 
 class CandumpReader {
  public:
-  static constexpr std::size_t kDefaultBufferBytes = std::size_t{1} << 20U;
-  static constexpr std::size_t kMaxKeptErrors = 100;
+  static constexpr std::size_t kDefaultBufferBytes = LineReader::kDefaultBufferBytes;
+  static constexpr std::size_t kMaxKeptErrors = LogErrorList::kMaxKept;
 
   // Reads from `input`, which must outlive the reader. Lines longer than the buffer are
   // reported as errors and skipped.
   explicit CandumpReader(std::istream& input, std::size_t buffer_bytes = kDefaultBufferBytes);
+  // Reads from a byte source (a file, a gzip stream: byte_source.hpp), which must outlive
+  // the reader. The fast path: no iostreams.
+  explicit CandumpReader(ByteSource& source, std::size_t buffer_bytes = kDefaultBufferBytes);
 
   // Next frame, skipping blank, DROPCOUNT and malformed lines. False at the end of input
-  // (or when the stream fails; see io_failed()).
+  // (or when the input fails; see io_failed()).
   [[nodiscard]] bool next(CandumpRecord& record);
 
   // Called for every malformed line as it is met (in addition to errors()).
   void set_error_handler(std::function<void(const CandumpError&)> handler) {
-    error_handler_ = std::move(handler);
+    errors_.set_handler(std::move(handler));
   }
-  [[nodiscard]] const std::vector<CandumpError>& errors() const { return errors_; }
-  [[nodiscard]] std::uint64_t error_count() const { return error_count_; }
-  [[nodiscard]] std::uint64_t lines_read() const { return line_number_; }
+  [[nodiscard]] const std::vector<CandumpError>& errors() const { return errors_.kept(); }
+  [[nodiscard]] std::uint64_t error_count() const { return errors_.count(); }
+  [[nodiscard]] std::uint64_t lines_read() const { return lines_.line_number(); }
   [[nodiscard]] std::uint64_t frames_read() const { return frames_read_; }
+  [[nodiscard]] std::uint64_t bytes_read() const { return lines_.bytes_consumed(); }
   // Sum of the counts of every DROPCOUNT line: frames the recorder lost.
   [[nodiscard]] std::uint64_t dropped_frames() const { return dropped_frames_; }
-  [[nodiscard]] bool io_failed() const { return io_failed_; }
+  [[nodiscard]] bool io_failed() const { return lines_.source_failed(); }
+  [[nodiscard]] const std::string& io_error() const { return lines_.source_error(); }
 
  private:
-  [[nodiscard]] bool next_line(std::string_view& line);
-  [[nodiscard]] bool refill();
-  void report(std::string_view line, std::size_t column, std::string_view reason);
-
-  std::istream* input_;
-  std::vector<char> buffer_;
-  std::size_t begin_ = 0;  // first unconsumed byte in buffer_
-  std::size_t end_ = 0;    // one past the last valid byte
-  bool eof_ = false;
-  bool io_failed_ = false;
-  std::uint64_t line_number_ = 0;
+  std::unique_ptr<ByteSource> owned_source_;  // the istream adapter, when given a stream
+  LineReader lines_;
   std::uint64_t frames_read_ = 0;
   std::uint64_t dropped_frames_ = 0;
-  std::uint64_t error_count_ = 0;
-  std::vector<CandumpError> errors_;
-  std::function<void(const CandumpError&)> error_handler_;
+  LogErrorList errors_;
 };
 
 class CandumpWriter {
