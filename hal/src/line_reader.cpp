@@ -65,7 +65,8 @@ bool LineReader::next(std::string_view& line) {
       return true;
     }
     if (!refill()) {
-      if (begin_ == end_) return false;
+      // A failed source (a truncated gzip stream) ends mid-line: that part is not a line.
+      if (begin_ == end_ || source_->failed()) return false;
       line = {buffer_.data() + begin_, end_ - begin_};  // the last line, without '\n'
       bytes_consumed_ += end_ - begin_;
       begin_ = end_;
