@@ -1,5 +1,7 @@
+add_subdirectory(common)
 add_subdirectory(hal)
 add_subdirectory(plant)
 add_subdirectory(dbc)
 add_subdirectory(tcu)
 add_subdirectory(pil)
+add_subdirectory(replay)

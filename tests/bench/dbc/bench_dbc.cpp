@@ -18,6 +18,7 @@
 #include <string>
 
 #include "flyshift/can/flyshift.hpp"
+#include "python_can_reference.hpp"
 
 namespace {
 
@@ -75,33 +76,18 @@ std::string make_log() {
   return path.string();
 }
 
-double seconds_of(const std::string& command) {
-  const auto start = std::chrono::steady_clock::now();
-  const int status = std::system(command.c_str());
-  const auto stop = std::chrono::steady_clock::now();
-  if (status != 0) return -1.0;
-  return std::chrono::duration<double>(stop - start).count();
-}
-
 void decode_vs_python_can(benchmark::State& state) {
   const std::string log = make_log();
   for (auto _ : state) {
-    const double ours = seconds_of(std::string(FLYSHIFT_DBC_TOOL) + " decode " +
-                                   FLYSHIFT_CONTRACT_DBC + " " + log + " --csv >/dev/null 2>&1");
-    const double ours_text = seconds_of(std::string(FLYSHIFT_DBC_TOOL) + " decode " +
-                                        FLYSHIFT_CONTRACT_DBC + " " + log + " >/dev/null 2>&1");
-    const std::string python_out = log + ".python-can.txt";
-    std::string python_command(FLYSHIFT_PYTHON);
-    python_command += " ";
-    python_command += FLYSHIFT_PYTHON_CAN_READER;
-    python_command += " " + log;
-    python_command += " > " + python_out;
-    python_command += " 2>/dev/null";
-    const double python_total = seconds_of(python_command);
-    double python_loop = -1.0;
-    std::size_t python_frames = 0;
-    if (std::ifstream result(python_out); result) result >> python_frames >> python_loop;
-    if (ours <= 0.0 || python_total <= 0.0 || python_loop <= 0.0 || python_frames != kLogFrames) {
+    const double ours =
+        flyshift::bench::seconds_of(std::string(FLYSHIFT_DBC_TOOL) + " decode " +
+                                    FLYSHIFT_CONTRACT_DBC + " " + log + " --csv >/dev/null 2>&1");
+    const double ours_text =
+        flyshift::bench::seconds_of(std::string(FLYSHIFT_DBC_TOOL) + " decode " +
+                                    FLYSHIFT_CONTRACT_DBC + " " + log + " >/dev/null 2>&1");
+    const flyshift::bench::PythonCanRead python = flyshift::bench::python_can_read(log);
+    const double python_loop = python.loop_s;
+    if (ours <= 0.0 || python_loop <= 0.0 || python.frames != kLogFrames) {
       state.SkipWithError("decode or python-can run failed (is python3-can installed?)");
       return;
     }

@@ -46,11 +46,11 @@ Output HilRun::plant(std::vector<std::string> extra) const {
   return run(argv);
 }
 
-std::unique_ptr<Background> start_candump(const std::string& file) {
+std::unique_ptr<Background> start_candump(const std::string& file, const std::string& interface) {
   auto candump = std::make_unique<Background>(
-      std::vector<std::string>{"candump", "-L", "-d", "-r", "8388608", vcan0()}, file);
+      std::vector<std::string>{"candump", "-L", "-d", "-r", "8388608", interface}, file);
   for (int attempt = 0; attempt < 100; ++attempt) {
-    const Output sent = run({"cansend", vcan0(), "7F0#"});
+    const Output sent = run({"cansend", interface, "7F0#"});
     EXPECT_EQ(sent.status, 0) << sent.text;
     if (candump->wait_for("7F0#", 300)) return candump;
   }

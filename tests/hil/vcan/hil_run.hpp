@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hil_processes.hpp"
+#include "vcan_environment.hpp"
 
 namespace flyshift::hil_test {
 
@@ -45,9 +46,10 @@ class HilRun {
   std::string dir_;
 };
 
-// candump -L of the bus into a file, listening before it returns; with a receive buffer of
-// 8 MB, and DROPCOUNT lines should it lose frames all the same.
-[[nodiscard]] std::unique_ptr<Background> start_candump(const std::string& file);
+// candump -L of the bus (`interface`, vcan0() by default) into a file, listening before it
+// returns; with a receive buffer of 8 MB, and DROPCOUNT lines should it lose frames all the same.
+[[nodiscard]] std::unique_ptr<Background> start_candump(
+    const std::string& file, const std::string& interface = vcan_test::vcan0());
 
 // A candump -L log; a malformed line or an empty log fails the test.
 [[nodiscard]] std::vector<LoggedFrame> load(const std::string& path);

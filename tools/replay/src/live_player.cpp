@@ -17,6 +17,7 @@ namespace {
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr std::int64_t kLateNs = 1'000'000;
 constexpr std::int64_t kStartLeadNs = 20'000'000;  // time to get going before the first frame
+constexpr std::int64_t kSleepThresholdNs = 20'000;
 
 std::int64_t monotonic_ns() {
   timespec t{};
@@ -73,14 +74,22 @@ std::string play_live(const std::string& path, const LiveOptions& options,
   }
 
   tcu_linux::install_stop_handlers();
-  std::int64_t start_ns = monotonic_ns() + kStartLeadNs;
+  std::int64_t start_ns = 0;
+  std::int64_t now_ns = 0;
   std::int64_t first_deadline = 0;
-  std::int64_t last_deadline = start_ns;
+  std::int64_t last_deadline = 0;
   bool have_first = false;
   for (std::uint64_t loop = 0; options.loops == 0 || loop < options.loops; ++loop) {
     hal::CanLogReader log(path, options.format);
     if (!log.ok()) return log.open_error();
-    if (loop == 0) log.set_error_handler(line_errors);
+    if (loop == 0) {
+      log.set_error_handler(line_errors);
+      // The clock starts once the reader is ready: its buffer's first page faults can cost
+      // a lot where they are slow (UML), and would make every frame late.
+      now_ns = monotonic_ns();
+      start_ns = now_ns + kStartLeadNs;
+      last_deadline = start_ns;
+    }
     hal::CandumpRecord record;
     bool first_of_loop = true;
     std::int64_t log_first_ns = 0;
@@ -133,12 +142,16 @@ std::string play_live(const std::string& path, const LiveOptions& options,
         first_deadline = deadline;
         have_first = true;
       }
-      sleep_until(deadline);
+      // Frames already due (several share a timestamp; a late player catches up) go at once:
+      // a sleep is a system call, which costs a lot where system calls are slow (UML).
+      // The clock read after the last send stands in for "now" (one clock read a frame).
+      if (deadline - now_ns > kSleepThresholdNs) sleep_until(deadline);
       hal::CanFrame out = frame;
       out.timestamp_ns = 0;
       const hal::BusCounters before = bus->counters();
       const hal::SendStatus status = bus->send(out);
       const std::int64_t sent_at = monotonic_ns();
+      now_ns = sent_at;
       report.send_retries += bus->counters().tx_retries - before.tx_retries;
       if (status == hal::SendStatus::kSent) {
         ++report.frames_sent;

@@ -160,7 +160,8 @@ int run_live(const Options& options, hal::CanLogFormat format) {
             << "  malformed lines    : " << errors.count << '\n'
             << "  timing error       : p50 " << microseconds(t.percentile_ns(0.5)) << "  p99 "
             << microseconds(t.percentile_ns(0.99)) << "  max " << microseconds(t.max_ns())
-            << "  (send time - deadline; " << report.late_frames << " frames > 1 ms late)\n";
+            << "  (send time - deadline; " << report.late_frames << " frames > 1 ms late, "
+            << t.overflow() << " > 100 ms)\n";
   if (report.stopped) return kExitInterrupted;
   if (options.strict && errors.count > 0) return kExitBadInput;
   return report.frames_lost > 0 ? kExitDiverged : kExitMatched;
