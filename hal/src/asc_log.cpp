@@ -69,7 +69,7 @@ bool parse_number(std::string_view text, bool decimal, std::uint64_t max, std::u
     if (c >= '0' && c <= '9') {
       digit = static_cast<std::uint64_t>(c - '0');
     } else if (!decimal && lower(c) >= 'a' && lower(c) <= 'f') {
-      digit = static_cast<std::uint64_t>(lower(c) - 'a' + 10);
+      digit = static_cast<std::uint64_t>(lower(c) - 'a') + 10U;
     } else {
       return false;
     }
@@ -314,28 +314,34 @@ std::size_t format_asc_line(const CanFrame& frame, std::string_view channel,
   std::snprintf(id.data(), id.size(), "%X%s", static_cast<unsigned>(frame.id),
                 frame.is_extended() ? "x" : "");
   int n = 0;
-  const auto put = [&](const char* format, auto... values) {
-    n += std::snprintf(out.data() + n, out.size() - static_cast<std::size_t>(n), format, values...);
-  };
+  // Where the next snprintf writes and how much room it has (n never exceeds the size:
+  // the buffer holds the longest line).
+  const auto at = [&] { return out.data() + n; };
+  const auto room = [&] { return out.size() - static_cast<std::size_t>(n); };
   if (frame.is_fd()) {
-    put("%4llu.%06llu CANFD %3.*s %s %9s %32s %d %d %x %2u", seconds, micros, channel_length,
-        channel.data(), dir, id.data(), "", frame.has(CanFlag::kBrs) ? 1 : 0,
-        frame.has(CanFlag::kEsi) ? 1 : 0, static_cast<unsigned>(fd_length_to_dlc(frame.length)),
-        static_cast<unsigned>(frame.length));
+    n += std::snprintf(at(), room(), "%4llu.%06llu CANFD %3.*s %s %9s %32s %d %d %x %2u", seconds,
+                       micros, channel_length, channel.data(), dir, id.data(), "",
+                       frame.has(CanFlag::kBrs) ? 1 : 0, frame.has(CanFlag::kEsi) ? 1 : 0,
+                       static_cast<unsigned>(fd_length_to_dlc(frame.length)),
+                       static_cast<unsigned>(frame.length));
     for (std::size_t k = 0; k < frame.length; ++k)
-      put(" %02X", static_cast<unsigned>(frame.data[k]));
-    put("   0 0 %x 0 0 0 0 0\n", frame.has(CanFlag::kBrs) ? 0x3000U : 0x1000U);
+      n += std::snprintf(at(), room(), " %02X", static_cast<unsigned>(frame.data[k]));
+    n += std::snprintf(at(), room(), "   0 0 %x 0 0 0 0 0\n",
+                       frame.has(CanFlag::kBrs) ? 0x3000U : 0x1000U);
   } else if (frame.is_error()) {
-    put("%4llu.%06llu %.*s ErrorFrame\n", seconds, micros, channel_length, channel.data());
+    n += std::snprintf(at(), room(), "%4llu.%06llu %.*s ErrorFrame\n", seconds, micros,
+                       channel_length, channel.data());
   } else if (frame.is_rtr()) {
-    put("%4llu.%06llu %.*s  %-15s %-4s r %u\n", seconds, micros, channel_length, channel.data(),
-        id.data(), dir, static_cast<unsigned>(frame.length));
+    n += std::snprintf(at(), room(), "%4llu.%06llu %.*s  %-15s %-4s r %u\n", seconds, micros,
+                       channel_length, channel.data(), id.data(), dir,
+                       static_cast<unsigned>(frame.length));
   } else {
-    put("%4llu.%06llu %.*s  %-15s %-4s d %u", seconds, micros, channel_length, channel.data(),
-        id.data(), dir, static_cast<unsigned>(frame.length));
+    n += std::snprintf(at(), room(), "%4llu.%06llu %.*s  %-15s %-4s d %u", seconds, micros,
+                       channel_length, channel.data(), id.data(), dir,
+                       static_cast<unsigned>(frame.length));
     for (std::size_t k = 0; k < frame.length; ++k)
-      put(" %02X", static_cast<unsigned>(frame.data[k]));
-    put("\n");
+      n += std::snprintf(at(), room(), " %02X", static_cast<unsigned>(frame.data[k]));
+    n += std::snprintf(at(), room(), "\n");
   }
   return n > 0 && static_cast<std::size_t>(n) < out.size() ? static_cast<std::size_t>(n) : 0;
 }

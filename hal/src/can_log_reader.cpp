@@ -155,8 +155,11 @@ bool CanLogReader::next(CandumpRecord& record) {
 }
 
 void CanLogReader::set_error_handler(std::function<void(const LogLineError&)> handler) {
-  if (candump_) candump_->set_error_handler(std::move(handler));
-  if (asc_) asc_->set_error_handler(std::move(handler));
+  if (candump_) {
+    candump_->set_error_handler(std::move(handler));
+  } else if (asc_) {
+    asc_->set_error_handler(std::move(handler));
+  }
 }
 
 const std::vector<LogLineError>& CanLogReader::errors() const {

@@ -207,7 +207,8 @@ bool parse_common_line(std::string_view line, CanFrame& frame, CandumpLineInfo& 
   ++p;
   std::int64_t seconds = 0;
   const char* digits_begin = p;
-  while (p < end && is_digit(*p))
+  // At most 11 digits are read (an int64 holds them); more than 10 are the general parser's.
+  while (p < end && is_digit(*p) && p - digits_begin <= 10)
     seconds = seconds * 10 + (*p++ - '0');
   const std::ptrdiff_t second_digits = p - digits_begin;
   if (second_digits == 0 || second_digits > 10 || seconds > kMaxTimestampSeconds) return false;

@@ -14,7 +14,8 @@ bool SignalCsv::select(const dbc::Database& database, const std::vector<std::str
     const std::string message_name = spec.substr(0, dot);
     const dbc::Message* message = database.find_message(message_name);
     if (message == nullptr) {
-      error = "--signals: '" + spec + "': no message '" + message_name + "' in the DBC";
+      error = "--signals: '";
+      error.append(spec).append("': no message '").append(message_name).append("' in the DBC");
       return false;
     }
     const bool tcu_sends = message->transmitter == "TCU";
@@ -29,8 +30,9 @@ bool SignalCsv::select(const dbc::Database& database, const std::vector<std::str
     }
     const dbc::Signal* signal = message->find_signal(spec.substr(dot + 1));
     if (signal == nullptr) {
-      error = "--signals: '" + spec + "': message " + message_name + " has no signal '" +
-              spec.substr(dot + 1) + "'";
+      error = "--signals: '";
+      error.append(spec).append("': message ").append(message_name).append(" has no signal '");
+      error.append(spec.substr(dot + 1)).append("'");
       return false;
     }
     add(*signal);
