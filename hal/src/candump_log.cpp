@@ -194,6 +194,27 @@ CandumpLineKind parse_drop_count(Cursor cursor, CandumpLineInfo& info, CandumpLi
   return CandumpLineKind::kDropCount;
 }
 
+// Eight ASCII decimal digits at `text` to their value, all at once in a 64-bit word (SWAR):
+// false unless every one of the eight bytes is a digit.
+bool eight_digits(const char* text, std::uint64_t& value) {
+  std::uint64_t word = 0;
+  std::memcpy(&word, text, sizeof word);  // little-endian: text[0] in the lowest byte
+  constexpr std::uint64_t kZeros = 0x3030303030303030ULL;
+  constexpr std::uint64_t kHighNibbles = 0xF0F0F0F0F0F0F0F0ULL;
+  // Each byte 0x30..0x39: its high nibble is 3, and adding 6 does not carry into it.
+  if ((word & kHighNibbles) != kZeros ||
+      ((word + 0x0606060606060606ULL) & kHighNibbles) != kZeros) {
+    return false;
+  }
+  word -= kZeros;  // eight digit values d0 (first, lowest byte) .. d7
+  // Pairs: byte 2k becomes 10*d(2k) + d(2k+1); then quads, then the eight.
+  word = (word * 10 + (word >> 8)) & 0x00FF00FF00FF00FFULL;
+  word = (word * 100 + (word >> 16)) & 0x0000FFFF0000FFFFULL;
+  word = (word * 10000 + (word >> 32)) & 0x00000000FFFFFFFFULL;
+  value = word;
+  return true;
+}
+
 // The common line, `(SECONDS.UUUUUU) IFACE III#DD..` or with an 8-digit extended id, parsed
 // in one pass without per-character bounds checks: most of what a log reader costs. Any
 // other shape (or anything odd) returns false, and the general parser below decides, so
@@ -206,12 +227,21 @@ bool parse_common_line(std::string_view line, CanFrame& frame, CandumpLineInfo& 
   if (line.size() < 17 || *p != '(') return false;
   ++p;
   std::int64_t seconds = 0;
-  const char* digits_begin = p;
-  // At most 11 digits are read (an int64 holds them); more than 10 are the general parser's.
-  while (p < end && is_digit(*p) && p - digits_begin <= 10)
-    seconds = seconds * 10 + (*p++ - '0');
-  const std::ptrdiff_t second_digits = p - digits_begin;
-  if (second_digits == 0 || second_digits > 10 || seconds > kMaxTimestampSeconds) return false;
+  std::uint64_t eight = 0;
+  if (line.size() >= 19 && p[10] == '.' && eight_digits(p, eight) && is_digit(p[8]) &&
+      is_digit(p[9])) {
+    // candump's own form, ten digits of seconds: eight at once, then two.
+    seconds = static_cast<std::int64_t>(eight) * 100 + (p[8] - '0') * 10 + (p[9] - '0');
+    p += 10;
+  } else {
+    const char* digits_begin = p;
+    // At most 11 digits are read (an int64 holds them); more than 10 are the general parser's.
+    while (p < end && is_digit(*p) && p - digits_begin <= 10)
+      seconds = seconds * 10 + (*p++ - '0');
+    const std::ptrdiff_t second_digits = p - digits_begin;
+    if (second_digits == 0 || second_digits > 10) return false;
+  }
+  if (seconds > kMaxTimestampSeconds) return false;
   if (end - p < 9 || *p != '.') return false;
   std::int64_t micros = 0;
   for (int k = 1; k <= 6; ++k) {

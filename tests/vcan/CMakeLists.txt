@@ -45,7 +45,7 @@ add_executable(flyshift-test-vcan
   interop_test.cpp
   child_process.cpp
   ${hal_sources})
-target_link_libraries(flyshift-test-vcan PRIVATE flyshift::hal flyshift::warnings GTest::gtest_main)
+target_link_libraries(flyshift-test-vcan PRIVATE flyshift::hal ZLIB::ZLIB flyshift::warnings GTest::gtest_main)
 target_compile_definitions(flyshift-test-vcan PRIVATE
   FLYSHIFT_PYTHON_CAN_PEER="${CMAKE_CURRENT_SOURCE_DIR}/python_can_peer.py")
 set_target_properties(flyshift-test-vcan PROPERTIES
