@@ -231,7 +231,8 @@ bool parse_common_line(std::string_view line, CanFrame& frame, CandumpLineInfo& 
   if (line.size() >= 19 && p[10] == '.' && eight_digits(p, eight) && is_digit(p[8]) &&
       is_digit(p[9])) {
     // candump's own form, ten digits of seconds: eight at once, then two.
-    seconds = static_cast<std::int64_t>(eight) * 100 + (p[8] - '0') * 10 + (p[9] - '0');
+    seconds =
+        static_cast<std::int64_t>(eight * 100U) + std::int64_t{p[8] - '0'} * 10 + (p[9] - '0');
     p += 10;
   } else {
     const char* digits_begin = p;
