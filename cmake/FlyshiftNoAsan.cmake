@@ -102,3 +102,25 @@ function(flyshift_noasan_copy target result)
   set(${result} ${copy} PARENT_SCOPE)
 endfunction()
 
+
+# flyshift_programs_for_uml(TARGET VAR [TARGET VAR ...]): for a directory whose tests run
+# programs in UML. Drops ASan here; in a sanitizing build sets each VAR to TARGET's copy
+# without ASan, optimised (-O2: under UML every system call is slow), else to TARGET itself.
+macro(flyshift_programs_for_uml)
+  flyshift_drop_asan_here(flyshift_uml_sanitizing)
+  if(flyshift_uml_sanitizing)
+    # Imported targets are local to the directory that finds them: the copies need their own.
+    find_package(CLI11 REQUIRED)
+    find_package(tomlplusplus REQUIRED)
+    add_compile_options(-O2)
+  endif()
+  set(flyshift_uml_arguments ${ARGN})
+  while(flyshift_uml_arguments)
+    list(POP_FRONT flyshift_uml_arguments flyshift_uml_target flyshift_uml_variable)
+    if(flyshift_uml_sanitizing)
+      flyshift_noasan_copy(${flyshift_uml_target} ${flyshift_uml_variable})
+    else()
+      set(${flyshift_uml_variable} ${flyshift_uml_target})
+    endif()
+  endwhile()
+endmacro()

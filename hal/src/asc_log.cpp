@@ -135,6 +135,14 @@ AscLineKind parse_id(std::string_view token, std::size_t column, const AscContex
   return AscLineKind::kFrame;
 }
 
+// An ASC error frame: no error class, no data.
+AscLineKind error_frame(CanFrame& frame) {
+  frame.set(CanFlag::kError);
+  frame.id = 0;
+  frame.length = 0;
+  return AscLineKind::kFrame;
+}
+
 // `count` data bytes from the tokens.
 AscLineKind parse_bytes(Tokens& tokens, std::size_t count, const AscContext& context,
                         CanFrame& frame, CandumpLineError& error) {
@@ -169,10 +177,7 @@ AscLineKind parse_classic(Tokens& tokens, const AscContext& context, CanFrame& f
   const std::string_view id = tokens.next();
   const std::size_t id_column = tokens.column();
   if (equals_ignoring_case(id, "errorframe")) {
-    frame.set(CanFlag::kError);
-    frame.id = 0;
-    frame.length = 0;
-    return AscLineKind::kFrame;
+    return error_frame(frame);
   }
   const std::string_view direction = tokens.next();
   if (!parse_direction(direction, info.direction)) return AscLineKind::kEvent;
@@ -216,10 +221,7 @@ AscLineKind parse_fd(Tokens& tokens, const AscContext& context, CanFrame& frame,
   const std::string_view id = tokens.next();
   const std::size_t id_column = tokens.column();
   if (equals_ignoring_case(id, "errorframe")) {
-    frame.set(CanFlag::kError);
-    frame.id = 0;
-    frame.length = 0;
-    return AscLineKind::kFrame;
+    return error_frame(frame);
   }
   if (parse_id(id, id_column, context, frame, error) == AscLineKind::kError) {
     return AscLineKind::kError;

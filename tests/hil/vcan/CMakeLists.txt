@@ -15,21 +15,7 @@ if(NOT TARGET flyshift-plant OR NOT TARGET flyshift-tcu OR NOT TARGET flyshift-s
 endif()
 
 include(FlyshiftNoAsan)
-flyshift_drop_asan_here(sanitizing_with_asan)
-
-if(sanitizing_with_asan)
-  # Imported targets are local to the directory that finds them: the copies need their own.
-  find_package(CLI11 REQUIRED)
-  find_package(tomlplusplus REQUIRED)
-  add_compile_options(-O2)
-  flyshift_noasan_copy(flyshift-plant plant)
-  flyshift_noasan_copy(flyshift-tcu tcu)
-  flyshift_noasan_copy(flyshift-sim sim)
-else()
-  set(plant flyshift-plant)
-  set(tcu flyshift-tcu)
-  set(sim flyshift-sim)
-endif()
+flyshift_programs_for_uml(flyshift-plant plant flyshift-tcu tcu flyshift-sim sim)
 
 set(hal_sources)
 foreach(library flyshift_hal_log flyshift_hal_linux)

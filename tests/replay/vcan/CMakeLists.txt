@@ -7,23 +7,8 @@ if(NOT TARGET flyshift-plant OR NOT TARGET flyshift-tcu OR NOT TARGET flyshift-s
   return()
 endif()
 include(FlyshiftNoAsan)
-flyshift_drop_asan_here(sanitizing_with_asan)
-if(sanitizing_with_asan)
-  find_package(CLI11 REQUIRED)
-  find_package(tomlplusplus REQUIRED)
-  add_compile_options(-O2)
-  flyshift_noasan_copy(flyshift-replay replay)
-  flyshift_noasan_copy(flyshift-plant plant)
-  flyshift_noasan_copy(flyshift-tcu tcu)
-  flyshift_noasan_copy(flyshift-sim sim)
-  flyshift_noasan_copy(flyshift_hal_log hal_log)
-else()
-  set(replay flyshift-replay)
-  set(plant flyshift-plant)
-  set(tcu flyshift-tcu)
-  set(sim flyshift-sim)
-  set(hal_log flyshift_hal_log)
-endif()
+flyshift_programs_for_uml(flyshift-replay replay flyshift-plant plant flyshift-tcu tcu
+                          flyshift-sim sim flyshift_hal_log hal_log)
 
 add_executable(flyshift-test-replay-vcan
   live_replay_test.cpp
