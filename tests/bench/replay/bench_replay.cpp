@@ -41,11 +41,17 @@ struct Log {
   std::string calibration;
 };
 
-// The SIL log and its calibration, made once.
+// True when `path` is missing or older than `source` (a log recorded by an older build of the
+// firmware no longer replays bit for bit with this one).
+bool stale(const fs::path& path, const fs::path& source) {
+  return !fs::exists(path) || fs::last_write_time(path) < fs::last_write_time(source);
+}
+
+// The SIL log and its calibration, made once per build of flyshift-sim and flyshift-plant.
 Log sil_log() {
   fs::create_directories(kWork);
   const Log log{(kWork / "sil_8min.log").string(), (kWork / "calibration.toml").string()};
-  if (!fs::exists(log.path)) {
+  if (stale(log.path, FLYSHIFT_SIM_TOOL)) {
     const std::string temporary = log.path + ".tmp";
     const std::string command = std::string(FLYSHIFT_SIM_TOOL) + " closed-loop " +
                                 FLYSHIFT_SCENARIO +
@@ -53,7 +59,7 @@ Log sil_log() {
                                 " && mv " + temporary + " " + log.path;
     if (flyshift::bench::seconds_of(command) < 0.0) return {};
   }
-  if (!fs::exists(log.calibration) &&
+  if (stale(log.calibration, FLYSHIFT_PLANT_TOOL) &&
       flyshift::bench::seconds_of(std::string(FLYSHIFT_PLANT_TOOL) + " " + FLYSHIFT_SCENARIO +
                                   " --write-calibration " + log.calibration) < 0.0) {
     return {};
@@ -64,7 +70,7 @@ Log sil_log() {
 // The SIL log's first 75 s with 13 foreign frames in every millisecond.
 Log busy_log(const Log& sil) {
   const Log log{(kWork / "busy_1khz.log").string(), sil.calibration};
-  if (fs::exists(log.path) || sil.path.empty()) return log;
+  if (sil.path.empty() || !stale(log.path, sil.path)) return log;
   hal::CanLogReader reader(sil.path);
   if (!reader.ok()) return {};
   const std::string temporary = log.path + ".tmp";
