@@ -30,6 +30,9 @@ void FatObserver<Scalar>::configure(const Calibration<Scalar>& calibration) {
     m.m11 = d_ + m.tau * m.tau * calibration.J_p_kg_m2;
     m.inv_det = one / (a_ * m.m11 - cpl_ * cpl_);
     m.ls_weight = one / (one + m.tau * m.tau);
+    // T_cl enters b as (-1, tau): w_e' gains (-m11 + cpl tau) / det, w_l' (-cpl + a tau) / det.
+    m.slip_rate_per_nm =
+        (-m.m11 + from_double<Scalar>(2.0) * cpl_ * m.tau - a_ * m.tau * m.tau) * m.inv_det;
   }
   reset();
 }
@@ -68,6 +71,18 @@ void FatObserver<Scalar>::predict_slipping(Scalar w_e, Scalar w_l, Scalar T_e, S
   const Scalar b1 = m.tau * T_cl - T_l + c_.alpha_s * L_f;
   w_e_dot = (m.m11 * b0 + cpl_ * b1) * m.inv_det;
   w_l_dot = (cpl_ * b0 + a_ * b1) * m.inv_det;
+}
+
+template <typename Scalar>
+typename FatObserver<Scalar>::SlipDynamics FatObserver<Scalar>::slip_dynamics(Scalar w_e,
+                                                                              Scalar w_l,
+                                                                              Scalar T_e,
+                                                                              int gear) const {
+  Scalar w_e_dot{};
+  Scalar w_l_dot{};
+  predict_slipping(w_e, w_l, T_e, Scalar{}, gear, w_e_dot, w_l_dot);
+  const GearModel& m = model_of(gear);
+  return {w_e_dot - m.tau * w_l_dot, m.slip_rate_per_nm};
 }
 
 template <typename Scalar>

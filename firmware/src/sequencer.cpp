@@ -322,19 +322,11 @@ void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
   engage_duration_s_ =
       c_.strategy == ShiftStrategy::comfort ? c_.comfort_engage_time_s : c_.engage_time_s;
   // Time the closing with the observer's prediction: the profile's steepest slip rate
-  // (1.5 s0 / T at mid-way, see step_clutch_engage) must be reachable with about 70 % of the
-  // hold capacity.
-  Scalar w_e_dot_0{};
-  Scalar w_l_dot_0{};
-  Scalar w_e_dot_1{};
-  Scalar w_l_dot_1{};
-  const Scalar tau = observer.gear_ratio(out_.to_gear);
-  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, Scalar{}, out_.to_gear,
-                            w_e_dot_0, w_l_dot_0);
-  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, from_double<Scalar>(1.0),
-                            out_.to_gear, w_e_dot_1, w_l_dot_1);
-  const Scalar a = w_e_dot_0 - tau * w_l_dot_0;
-  const Scalar b = (w_e_dot_1 - tau * w_l_dot_1) - a;
+  // (1.875 s0 / T at mid-way, see step_clutch_engage) must be reachable with about 70 % of
+  // the hold capacity.
+  const auto dynamics = observer.slip_dynamics(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, out_.to_gear);
+  const Scalar a = dynamics.rate_without_clutch_rad_s2;
+  const Scalar b = dynamics.rate_per_nm;
   const Scalar sign =
       slip_start_rad_s_ < Scalar{} ? from_double<Scalar>(-1.0) : from_double<Scalar>(1.0);
   const Scalar usable = from_double<Scalar>(0.7) * c_.clutch_hold_capacity_nm;
@@ -374,7 +366,6 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   out_.gear_request = GearRequest::hold;
   out_.gear_target = out_.to_gear;
   const Scalar one = from_double<Scalar>(1.0);
-  const Scalar tau = observer.gear_ratio(out_.to_gear);
   const Scalar progress = clamp_of(phase_time_s_ / engage_duration_s_, Scalar{}, one);
   // A quintic from the slip s0 and its rate v0 at the start to -overshoot d at rest:
   // s(p) = -d + (s0 + d) h(p) + v0 T g(p), with h(p) = 1 - p^3 (10 - 15 p + 6 p^2) and
@@ -420,16 +411,9 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
     request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
     want_engine(InterventionMode::set, request_nm_);
   }
-  Scalar w_e_dot_0{};
-  Scalar w_l_dot_0{};
-  Scalar w_e_dot_1{};
-  Scalar w_l_dot_1{};
-  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, Scalar{}, out_.to_gear,
-                            w_e_dot_0, w_l_dot_0);
-  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, one, out_.to_gear, w_e_dot_1,
-                            w_l_dot_1);
-  const Scalar a = w_e_dot_0 - tau * w_l_dot_0;
-  const Scalar b = (w_e_dot_1 - tau * w_l_dot_1) - a;  // < 0: clutch torque reduces the slip
+  const auto dynamics = observer.slip_dynamics(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, out_.to_gear);
+  const Scalar a = dynamics.rate_without_clutch_rad_s2;
+  const Scalar b = dynamics.rate_per_nm;  // < 0: clutch torque reduces the slip
   const Scalar T_cl = b < Scalar{} ? (wanted_slip_dot - a) / b : Scalar{};
   // The clutch transmits its capacity in the direction of the slip: a torque of the other
   // sign is out of its reach. Within the sensors' resolution of synchronism the slip's sign

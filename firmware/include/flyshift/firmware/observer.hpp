@@ -91,6 +91,14 @@ class FatObserver {
   // (slipping or open, gear `gear` engaged or neutral): used to time the clutch closing.
   void predict_slipping(Scalar w_e, Scalar w_l, Scalar T_e, Scalar T_cl, int gear, Scalar& w_e_dot,
                         Scalar& w_l_dot) const;
+  // The slip's rate s' = w_e' - tau w_l' with the clutch slipping in gear `gear`, as
+  // rate_without_clutch + rate_per_nm T_cl: M w' = b is linear in T_cl, and its sensitivity
+  // (eqs. 11-20) is a constant of the gear, tabulated. Used to time and close the clutch.
+  struct SlipDynamics {
+    Scalar rate_without_clutch_rad_s2{};
+    Scalar rate_per_nm{};  // < 0: clutch torque reduces the slip
+  };
+  [[nodiscard]] SlipDynamics slip_dynamics(Scalar w_e, Scalar w_l, Scalar T_e, int gear) const;
   [[nodiscard]] Scalar gear_ratio(int gear) const {
     return gear >= 1 && gear <= kGearCount ? ratios_[static_cast<std::size_t>(gear - 1)] : Scalar{};
   }
@@ -107,6 +115,7 @@ class FatObserver {
     Scalar m11{};        // J_l + alpha_s^2 J_f + tau^2 J_p: the 2-DOF matrix's secondary entry
     Scalar inv_det{};    // 1 / det M of the 2-DOF matrix (eqs. 11-20)
     Scalar ls_weight{};  // 1 / (1 + tau^2): least squares over the two slipping rows
+    Scalar slip_rate_per_nm{};  // d(w_e' - tau w_l') / dT_cl from M w' = b
   };
   [[nodiscard]] const GearModel& model_of(int gear) const {
     return gear >= 1 && gear <= kGearCount ? gear_models_[static_cast<std::size_t>(gear)]
