@@ -100,6 +100,26 @@ TEST(DbcGeneratedCodec, OutOfRangeValuesSaturateAndAreReported) {
   EXPECT_EQ(packed.status, CodecStatus::saturated);
 }
 
+// The raw limits decode to values a rounding beyond the DBC's [min, max] (32767 x 0.1 is
+// 3276.7000000000003): in range for decode, and so no saturation when encoded back. Half a
+// raw step further is saturation (fuzz find, codec_unpack).
+TEST(DbcGeneratedCodec, RawLimitsDecodeAndEncodeBackWithoutSaturation) {
+  for (const std::uint8_t high : {std::uint8_t{0x7F}, std::uint8_t{0x80}}) {
+    const std::array<std::uint8_t, TCU_Estimates2::kLengthBytes> payload{
+        high == 0x7F ? std::uint8_t{0xFF} : std::uint8_t{0x00}, high, 0, 0, 0, 0, 0, 0};
+    TCU_Estimates2::Physical<double> physical;
+    ASSERT_TRUE(TCU_Estimates2::unpack(payload, physical).ok());
+    std::array<std::uint8_t, TCU_Estimates2::kLengthBytes> encoded{};
+    EXPECT_EQ(TCU_Estimates2::pack(physical, encoded).status, CodecStatus::ok);
+    EXPECT_EQ(encoded, payload);
+  }
+  TCU_Estimates2::Physical<double> beyond;
+  beyond.ClutchTorqueEstimate_Nm = 3276.7 + 0.051;
+  TCU_Estimates2::Raw raw;
+  EXPECT_EQ(TCU_Estimates2::encode(beyond, raw).status, CodecStatus::saturated);
+  EXPECT_EQ(raw.ClutchTorqueEstimate_Nm, 32767);
+}
+
 TEST(DbcGeneratedCodec, IntegerSignalsSaturateToTheirDbcRange) {
   TCU_GearCommand::Physical<double> physical;
   physical.SynchroForceLimit_pct = 120U;  // 7 bits hold 127, the DBC says max 100

@@ -189,6 +189,24 @@ TEST(DbcParser, MissingColonReportsWhatWasExpected) {
   EXPECT_NE(result.diagnostics[0].message.find("expected ':'"), std::string::npos);
 }
 
+// Integers written as decimals ("3.0") are accepted when exact; a magnitude beyond int64,
+// or inf and nan (which std::from_chars reads), is a located error, not a cast (fuzz find:
+// "1e308" as a message id was undefined behaviour).
+TEST(DbcParser, IntegerBeyondSixtyFourBitsIsAnErrorNotACast) {
+  for (const char* id : {"1e308", "9223372036854775808.0", "-1e19", "inf", "nan"}) {
+    const ParseResult result =
+        parse_dbc(std::string("BU_: A\nBO_ ") + id + " Foo: 8 A\n", ParseMode::strict);
+    EXPECT_FALSE(result.ok) << id;
+    ASSERT_FALSE(result.diagnostics.empty()) << id;
+    EXPECT_EQ(result.diagnostics[0].location.line, 2U) << id;
+    EXPECT_EQ(result.diagnostics[0].location.column, 5U) << id;
+  }
+  const ParseResult exact = parse_dbc("BU_: A\nBO_ 3.0 Foo: 8 A\n", ParseMode::strict);
+  EXPECT_TRUE(exact.ok);
+  ASSERT_EQ(exact.database.messages.size(), 1U);
+  EXPECT_EQ(exact.database.messages[0].id, 3U);
+}
+
 TEST(DbcParser, UnterminatedStringIsLocated) {
   const ParseResult result = parse_dbc("VERSION \"abc\nBU_: A\n", ParseMode::strict);
   EXPECT_FALSE(result.ok);

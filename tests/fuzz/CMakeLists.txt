@@ -4,7 +4,8 @@
 #   tree than what they link.
 # - the ordinary (dev) build: that ExternalProject, built with the tree, and one smoke test
 #   per target (label `fuzz`): its regression inputs once each, then FLYSHIFT_FUZZ_SECONDS of
-#   fuzzing from the committed seeds with the target's dictionary.
+#   fuzzing from the committed seeds with the target's dictionary, libFuzzer seed 1 (a
+#   reproducible prefix of the longer runs: run-fuzzer).
 set(flyshift_fuzz_targets dbc_parser candump_reader codec_unpack tcu_step)
 
 if(FLYSHIFT_FUZZ)
@@ -53,7 +54,7 @@ foreach(name IN LISTS flyshift_fuzz_targets)
   add_test(NAME fuzz.${name}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-fuzzer ${name}
                    ${flyshift_fuzz_dir}/tests/fuzz/flyshift-fuzz-${name} ${FLYSHIFT_FUZZ_SECONDS}
-                   ${CMAKE_CURRENT_BINARY_DIR}/smoke/${name})
+                   ${CMAKE_CURRENT_BINARY_DIR}/smoke/${name} 1)
   math(EXPR timeout "${FLYSHIFT_FUZZ_SECONDS} + 120")
   set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT ${timeout})
 endforeach()

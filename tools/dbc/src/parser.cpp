@@ -234,6 +234,10 @@ class Parser {
       double value = 0.0;
       const auto [end_d, error_d] = std::from_chars(text.data(), text.data() + text.size(), value);
       if (error_d != std::errc{} || end_d != text.data() + text.size()) return std::nullopt;
+      // The sign is already off: a magnitude of 2^63 or more (or "inf", "nan", which
+      // from_chars also reads) has no int64 value, and casting it would be undefined.
+      constexpr double kTwoToThe63 = 9223372036854775808.0;
+      if (!(value >= 0.0 && value < kTwoToThe63)) return std::nullopt;
       if (value != static_cast<double>(static_cast<std::int64_t>(value))) return std::nullopt;
       return negative ? -static_cast<std::int64_t>(value) : static_cast<std::int64_t>(value);
     }

@@ -124,12 +124,16 @@ struct ScaledSignal {
       result.flag(CodecStatus::not_finite, bit);
       return start_raw;
     }
+    // Clamped to [minimum, maximum]; reported as saturated only beyond half a raw step, the
+    // tolerance decode applies (outside_range): the raw limit decodes a rounding above the
+    // DBC's maximum (32767 x 0.1 = 3276.7000000000003), and sending that value back is no
+    // saturation (fuzz find, codec_unpack).
     if (value < minimum) {
+      if (outside_range(value)) result.flag(CodecStatus::saturated, bit);
       value = minimum;
-      result.flag(CodecStatus::saturated, bit);
     } else if (value > maximum) {
+      if (outside_range(value)) result.flag(CodecStatus::saturated, bit);
       value = maximum;
-      result.flag(CodecStatus::saturated, bit);
     }
     // Clamp in the scalar domain before converting, so that no cast can overflow.
     Scalar scaled = (value - offset) / factor;
