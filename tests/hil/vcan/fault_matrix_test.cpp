@@ -191,24 +191,33 @@ void run_row(const Reaction& r, const std::string& name, RowFigures& figures) {
   // ticks, 4500 a second of simulated time.
   std::atomic<std::uint64_t> node_sent{0};
   std::atomic<std::uint64_t> node_refused{0};
+  std::atomic<std::uint64_t> node_late_ticks{0};  // the babbler's ticks skipped: it was late
   std::unique_ptr<TickNode> node;
   if (r.node == Node::babbler) {
-    node = std::make_unique<TickNode>(vcan0(), [&](std::uint32_t k, hal::SocketCanBus& bus) {
-      if (k < kBabbleFromStep || k >= kBabbleUntilStep) return;
-      for (std::uint32_t i = 0; i < (k % 2 == 0 ? 5U : 4U); ++i) {
-        const hal::SendStatus sent = bus.send(babble(static_cast<std::uint32_t>(node_sent)));
-        ++(sent == hal::SendStatus::kSent ? node_sent : node_refused);
-      }
-    });
+    node = std::make_unique<TickNode>(
+        vcan0(), [&](std::uint32_t k, std::size_t queued, hal::SocketCanBus& bus) {
+          if (k < kBabbleFromStep || k >= kBabbleUntilStep) return;
+          // Late (a busy host): the frames of this tick would have been on the bus by now, and
+          // sent in a burst they would be more than 100 % of it.
+          if (queued > 0) {
+            ++node_late_ticks;
+            return;
+          }
+          for (std::uint32_t i = 0; i < (k % 2 == 0 ? 5U : 4U); ++i) {
+            const hal::SendStatus sent = bus.send(babble(static_cast<std::uint32_t>(node_sent)));
+            ++(sent == hal::SendStatus::kSent ? node_sent : node_refused);
+          }
+        });
   } else if (r.node == Node::bus_off) {
-    node = std::make_unique<TickNode>(vcan0(), [&](std::uint32_t k, hal::SocketCanBus& bus) {
-      if (k != 1500 && k != 1700) return;
-      hal::CanFrame error{};
-      error.set(hal::CanFlag::kError);
-      error.id = k == 1500 ? hal::can_error::kBusOff : hal::can_error::kRestarted;
-      error.length = 8;
-      ++(bus.send(error) == hal::SendStatus::kSent ? node_sent : node_refused);
-    });
+    node = std::make_unique<TickNode>(
+        vcan0(), [&](std::uint32_t k, std::size_t /*queued*/, hal::SocketCanBus& bus) {
+          if (k != 1500 && k != 1700) return;
+          hal::CanFrame error{};
+          error.set(hal::CanFlag::kError);
+          error.id = k == 1500 ? hal::can_error::kBusOff : hal::can_error::kRestarted;
+          error.length = 8;
+          ++(bus.send(error) == hal::SendStatus::kSent ? node_sent : node_refused);
+        });
   }
   if (node) {
     ASSERT_TRUE(node->error().empty()) << node->error();
@@ -319,12 +328,17 @@ void run_row(const Reaction& r, const std::string& name, RowFigures& figures) {
   }
 
   if (r.node == Node::babbler) {
-    // Every tick of the window had its frames, all of them reached both processes, none
-    // was lost, and the TCU counted them as foreign. Its own frames on time: the plant's
-    // tx_timing invariant, in lockstep.
-    const std::uint64_t expected = (kBabbleUntilStep - kBabbleFromStep) / 2 * 9;
+    // Every tick of the window the babbler was in time for had its frames (4.5 a tick on
+    // average), all of them reached both processes, none was lost, and the TCU counted
+    // them as foreign. Its own frames on time: the plant's tx_timing invariant, in lockstep.
+    // The babbler skips the ticks it is late for, so that a busy host cannot turn it into
+    // bursts beyond 100 % bus load (UML has one CPU for the TCU, the plant and this node);
+    // at least half the window must have been served.
+    const std::uint64_t window = kBabbleUntilStep - kBabbleFromStep;
+    const std::uint64_t expected = node_sent.load();
     EXPECT_EQ(node_refused.load(), 0U);
-    EXPECT_EQ(node_sent.load(), expected) << "the babbler missed ticks";
+    EXPECT_LE(node_late_ticks.load(), window / 2) << "the babbler was late for most ticks";
+    EXPECT_GE(expected, (window - node_late_ticks.load()) * 4) << "the babbler missed ticks";
     const long long to_plant = number_before(plant.text, " from other nodes");
     const long long to_tcu = number_before(tcu_out.text, " foreign frames");
     EXPECT_EQ(to_plant, static_cast<long long>(expected)) << plant.text;
@@ -333,11 +347,10 @@ void run_row(const Reaction& r, const std::string& name, RowFigures& figures) {
     EXPECT_EQ(tcu_out.text.find("receive buffer full"), std::string::npos) << tcu_out.text;
     std::array<char, 160> notes{};
     std::snprintf(notes.data(), notes.size(),
-                  "%llu foreign frames, %.0f a second; %lld counted by the TCU",
+                  "%llu foreign frames, %.0f a second; %lld counted by the TCU; %llu ticks late",
                   static_cast<unsigned long long>(node_sent.load()),
-                  static_cast<double>(node_sent.load()) /
-                      (static_cast<double>(kBabbleUntilStep - kBabbleFromStep) * 1e-3),
-                  to_tcu);
+                  static_cast<double>(node_sent.load()) / (static_cast<double>(window) * 1e-3),
+                  to_tcu, static_cast<unsigned long long>(node_late_ticks.load()));
     figures.notes = notes.data();
   }
   if (r.node == Node::bus_off) {

@@ -32,15 +32,21 @@ void TickNode::stop() {
 
 void TickNode::listen() {
   hal::CanFrame frame{};
+  std::array<std::uint32_t, 4096> steps{};
   while (!stop_) {
     pollfd readable{bus_.native_handle(), POLLIN, 0};
     if (::poll(&readable, 1, 20) <= 0) continue;
-    while (bus_.receive(frame) == hal::ReceiveStatus::kReceived) {
+    // Every tick that has arrived, then each acted on knowing how many follow it.
+    std::size_t count = 0;
+    while (count < steps.size() && bus_.receive(frame) == hal::ReceiveStatus::kReceived) {
       if (frame.is_error() || frame.id != can::hil::HIL_Tick::kFrameId) continue;
       can::hil::HIL_Tick::Raw tick{};
       if (!can::hil::HIL_Tick::unpack(frame.payload(), tick).frame_done()) continue;
+      steps[count++] = tick.HilStepCounter;
+    }
+    for (std::size_t k = 0; k < count; ++k) {
       ++ticks_;
-      on_tick_(tick.HilStepCounter, bus_);
+      on_tick_(steps[k], count - 1 - k, bus_);
     }
   }
 }

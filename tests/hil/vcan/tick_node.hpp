@@ -1,13 +1,14 @@
 // A node of its own on the HIL bus that acts at the plant's lockstep ticks: a thread with
-// its own socket (hal::SocketCanBus, receiving HIL_Tick only) that calls on_tick(k, bus)
-// for every HIL_Tick(k), in order, until stopped. What it sends after tick k reaches the
-// TCU in step k + 1 (or k, had the TCU not read the tick yet: both sockets see one order).
-// The fault matrix's babbling node and the injector of the TCU controller's error frames
+// its own socket (hal::SocketCanBus, receiving HIL_Tick only) that calls
+// on_tick(k, queued, bus) for every HIL_Tick(k), in order, until stopped. What it sends after tick
+// k reaches the TCU in step k + 1 (or k, had the TCU not read the tick yet: both sockets see one
+// order). The fault matrix's babbling node and the injector of the TCU controller's error frames
 // (vcan has no controller: any raw socket may write an error frame, and vcan hands it to
 // every socket that subscribed error frames, flyshift-tcu's and flyshift-plant's).
 #pragma once
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -19,7 +20,12 @@ namespace flyshift::hil_test {
 
 class TickNode {
  public:
-  using OnTick = std::function<void(std::uint32_t step, hal::SocketCanBus& bus)>;
+  // `queued`: how many later ticks had already arrived when this one is acted on (0 when
+  // the node keeps up). A node that stands for bus traffic skips the ticks it is late for:
+  // sending them all at once would put more frames between two steps than a real bus
+  // carries in that time.
+  using OnTick =
+      std::function<void(std::uint32_t step, std::size_t queued, hal::SocketCanBus& bus)>;
 
   // Opens `interface` and starts listening (error() says why it could not).
   TickNode(const std::string& interface, OnTick on_tick);
