@@ -4,10 +4,6 @@
 
 namespace flyshift::firmware {
 
-namespace {
-constexpr double kRadSPerRpm = 3.14159265358979323846 / 30.0;
-}  // namespace
-
 template <typename Scalar>
 void ShiftSequencer<Scalar>::configure(const Calibration<Scalar>& calibration) {
   c_ = calibration;

@@ -5,6 +5,7 @@
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/firmware/fixed_point.hpp"
 #include "flyshift/firmware/fixed_point_can.hpp"
+#include "flyshift/hal/clock.hpp"
 
 namespace flyshift::firmware {
 
@@ -12,8 +13,7 @@ namespace {
 
 namespace can = flyshift::can;
 
-constexpr double kRadSPerRpm = 3.14159265358979323846 / 30.0;
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using hal::kNsPerMs;
 
 // Phase offsets of the TX schedule (ms), so the messages do not all leave in one step.
 constexpr std::array<std::int64_t, kTxMessageCount> kTxOffsetMs = {0, 1, 2, 3, 4, 6, 8};

@@ -5,16 +5,14 @@
 #include <cstdio>
 #include <limits>
 
+#include "flyshift/hal/line_reader.hpp"
+
 namespace flyshift::hal {
 namespace {
 
 constexpr std::uint8_t kAscFlagRemote = 0x10U;  // bit 4 of a CANFD line's <flags>
 constexpr std::int64_t kMaxSeconds =
     (std::numeric_limits<std::int64_t>::max() - 999'999'999) / 1'000'000'000;
-
-bool is_space(char c) {
-  return c == ' ' || c == '\t';
-}
 
 char lower(char c) {
   return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
@@ -34,10 +32,10 @@ class Tokens {
   explicit Tokens(std::string_view line) : line_(line) {}
   // The next token, empty at the end of the line.
   std::string_view next() {
-    while (p_ < line_.size() && is_space(line_[p_]))
+    while (p_ < line_.size() && is_blank(line_[p_]))
       ++p_;
     const std::size_t begin = p_;
-    while (p_ < line_.size() && !is_space(line_[p_]))
+    while (p_ < line_.size() && !is_blank(line_[p_]))
       ++p_;
     column_ = begin + 1;
     return line_.substr(begin, p_ - begin);

@@ -11,7 +11,7 @@ namespace {
 
 constexpr std::size_t kSniffBytes = 4096;
 
-bool is_space(char c) {
+bool is_whitespace(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n';
 }
 
@@ -48,7 +48,7 @@ std::string_view can_log_format_name(CanLogFormat format) {
 
 CanLogFormat detect_can_log_format(std::string_view head) {
   std::size_t p = 0;
-  while (p < head.size() && is_space(head[p]))
+  while (p < head.size() && is_whitespace(head[p]))
     ++p;
   const std::string_view line = head.substr(p, head.find('\n', p) - p);
   if (line.empty()) return CanLogFormat::kAuto;

@@ -7,6 +7,8 @@
 #include <ostream>
 #include <utility>
 
+#include "flyshift/hal/line_reader.hpp"
+
 namespace flyshift::hal {
 namespace {
 
@@ -38,9 +40,6 @@ inline std::uint8_t hex_value(char c) {
 }
 inline bool is_digit(char c) {
   return c >= '0' && c <= '9';
-}
-inline bool is_blank(char c) {
-  return c == ' ' || c == '\t';
 }
 
 // A cursor over one line that knows its column, so that every error can say where.

@@ -22,6 +22,7 @@
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/firmware/calibration_table.hpp"
 #include "flyshift/hal/can_frame.hpp"
+#include "flyshift/hal/clock.hpp"
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
 
@@ -32,7 +33,7 @@ namespace can = flyshift::can;
 using firmware::FaultReport;
 using firmware::OperatingMode;
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using hal::kNsPerMs;
 
 enum class Injection : std::uint8_t {
   vehicle,      // VehicleFaults switched on at start_s (and off at end_s)

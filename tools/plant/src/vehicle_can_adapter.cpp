@@ -7,11 +7,13 @@
 #include <stdexcept>
 #include <utility>
 
+#include "flyshift/hal/clock.hpp"
+
 namespace flyshift::plant {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using hal::kNsPerMs;
 
 VehicleCanOptions validated(VehicleCanOptions options) {
   if (options.command_timeout_cycles < 1) {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "flyshift/hal/clock.hpp"
 #include "flyshift/model/engine.hpp"
 #include "flyshift/model/units.hpp"
 #include "flyshift/plant/vehicle_can_adapter.hpp"
@@ -14,7 +15,7 @@ namespace flyshift::plant {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using hal::kNsPerMs;
 constexpr double kForkEngagedMm = 8.0;  // nominal fork travel from neutral into a gear
 
 void require_frame(const can::CodecResult& result) {

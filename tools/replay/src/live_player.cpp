@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "flyshift/hal/host_clock.hpp"
 #include "flyshift/hal/socketcan_bus.hpp"
 #include "flyshift/tcu_linux/loops.hpp"
 
@@ -14,16 +15,10 @@ namespace flyshift::replay {
 
 namespace {
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
+using hal::kNsPerS;
 constexpr std::int64_t kLateNs = 1'000'000;
 constexpr std::int64_t kStartLeadNs = 20'000'000;  // time to get going before the first frame
 constexpr std::int64_t kSleepThresholdNs = 20'000;
-
-std::int64_t monotonic_ns() {
-  timespec t{};
-  ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * kNsPerS + t.tv_nsec;
-}
 
 void sleep_until(std::int64_t deadline_ns) {
   timespec t{};
@@ -86,7 +81,7 @@ std::string play_live(const std::string& path, const LiveOptions& options,
       log.set_error_handler(line_errors);
       // The clock starts once the reader is ready: its buffer's first page faults can cost
       // a lot where they are slow (UML), and would make every frame late.
-      now_ns = monotonic_ns();
+      now_ns = hal::HostClock{}.now_ns();
       start_ns = now_ns + kStartLeadNs;
       last_deadline = start_ns;
     }
@@ -150,7 +145,7 @@ std::string play_live(const std::string& path, const LiveOptions& options,
       out.timestamp_ns = 0;
       const hal::BusCounters before = bus->counters();
       const hal::SendStatus status = bus->send(out);
-      const std::int64_t sent_at = monotonic_ns();
+      const std::int64_t sent_at = hal::HostClock{}.now_ns();
       now_ns = sent_at;
       report.send_retries += bus->counters().tx_retries - before.tx_retries;
       if (status == hal::SendStatus::kSent) {

@@ -1,6 +1,5 @@
 #include "flyshift/replay/progress_bar.hpp"
 
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -8,15 +7,11 @@
 #include <cstdio>
 #include <string>
 
+#include "flyshift/hal/host_clock.hpp"
+
 namespace flyshift::replay {
 
 namespace {
-
-std::int64_t monotonic_ns() {
-  timespec t{};
-  ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
-}
 
 constexpr std::int64_t kRedrawNs = 100'000'000;
 constexpr int kBarWidth = 30;
@@ -27,7 +22,7 @@ ProgressBar::ProgressBar(ProgressMode mode, std::uint64_t total_bytes)
     : enabled_(mode == ProgressMode::kAlways ||
                (mode == ProgressMode::kAuto && ::isatty(STDERR_FILENO) == 1)),
       total_bytes_(total_bytes),
-      start_ns_(monotonic_ns()),
+      start_ns_(hal::HostClock{}.now_ns()),
       last_draw_ns_(start_ns_) {}
 
 ProgressBar::~ProgressBar() {
@@ -35,7 +30,7 @@ ProgressBar::~ProgressBar() {
 }
 
 void ProgressBar::draw(std::uint64_t bytes, std::uint64_t frames) {
-  const std::int64_t now = monotonic_ns();
+  const std::int64_t now = hal::HostClock{}.now_ns();
   if (now - last_draw_ns_ < kRedrawNs) return;
   last_draw_ns_ = now;
   const double elapsed_s = static_cast<double>(now - start_ns_) * 1e-9;

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "flyshift/can/flyshift.hpp"
+#include "flyshift/hal/clock.hpp"
 
 namespace flyshift::sim {
 
@@ -12,7 +13,7 @@ namespace can = flyshift::can;
 using firmware::OperatingMode;
 using firmware::RxMessage;
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using hal::kNsPerMs;
 
 struct RxRule {
   std::uint32_t id;

@@ -10,6 +10,9 @@
 
 namespace flyshift::firmware {
 
+// Speeds travel in rpm on CAN (the DBC) and in rad/s in the equations (the paper).
+inline constexpr double kRadSPerRpm = 3.14159265358979323846 / 30.0;
+
 template <typename Scalar>
 [[nodiscard]] constexpr Scalar from_double(double value) {
   if constexpr (std::is_floating_point_v<Scalar>) {

@@ -8,6 +8,10 @@
 
 namespace flyshift::hal {
 
+inline constexpr std::int64_t kNsPerUs = 1'000;
+inline constexpr std::int64_t kNsPerMs = 1'000'000;
+inline constexpr std::int64_t kNsPerS = 1'000'000'000;
+
 class Clock {
  public:
   Clock(const Clock&) = delete;

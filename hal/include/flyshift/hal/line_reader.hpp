@@ -18,6 +18,11 @@
 
 namespace flyshift::hal {
 
+// What separates the fields of a candump or ASC line: a space or a tab.
+[[nodiscard]] constexpr bool is_blank(char c) {
+  return c == ' ' || c == '\t';
+}
+
 class LineReader {
  public:
   static constexpr std::size_t kDefaultBufferBytes = std::size_t{1} << 20U;

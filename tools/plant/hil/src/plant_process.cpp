@@ -21,8 +21,10 @@
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/can/flyshift_hil.hpp"
 #include "flyshift/hal/candump_log.hpp"
+#include "flyshift/hal/clock.hpp"
 #include "flyshift/hal/socketcan_bus.hpp"
 #include "flyshift/model/units.hpp"
+#include "flyshift/plant/hil/seconds_text.hpp"
 #include "flyshift/plant/hil/tcu_monitor.hpp"
 #include "flyshift/plant/hil/wire_invariants.hpp"
 #include "flyshift/sim/trajectory_csv.hpp"
@@ -31,7 +33,7 @@ namespace flyshift::plant::hil {
 
 namespace {
 
-constexpr std::int64_t kNsPerMs = 1'000'000;
+using hal::kNsPerMs;
 constexpr long long kFlushEverySteps = 100;
 constexpr std::int64_t kStatusIntervalNs = 100 * kNsPerMs;
 constexpr long long kLatenessSampleSteps = 8;
@@ -45,12 +47,6 @@ std::int64_t clock_ns(clockid_t clock) {
 
 void say_error(const std::string& message) {
   std::cerr << "flyshift-plant: error: " << message << '\n';
-}
-
-std::string seconds(std::int64_t ns, int digits = 3) {
-  std::array<char, 32> buffer{};
-  std::snprintf(buffer.data(), buffer.size(), "%.*f s", digits, static_cast<double>(ns) * 1e-9);
-  return buffer.data();
 }
 
 // The candump -L recording of the bus.
@@ -383,8 +379,8 @@ class Runner {
 
   int ack_timeout(long long k, std::int64_t now_ns, int timeout_ms) {
     std::string message = "lockstep: no HIL_TickAck for step " + std::to_string(k) +
-                          " (t = " + seconds(now_ns) + ") within " + std::to_string(timeout_ms) +
-                          " ms";
+                          " (t = " + seconds_text(now_ns) + ") within " +
+                          std::to_string(timeout_ms) + " ms";
     if (monitor_.frames() == 0) {
       message += "; no TCU frame ever came: is flyshift-tcu running with --lockstep on " +
                  options_.interface + "?";
@@ -393,7 +389,8 @@ class Runner {
       for (const TcuMessageStats& s : monitor_.messages())
         if (s.seen) last_ns = std::max(last_ns, s.last_ns);
       message += "; the TCU's last frame came in step " +
-                 std::to_string(last_ns / vehicle_.step_ns()) + " (t = " + seconds(last_ns) + ")";
+                 std::to_string(last_ns / vehicle_.step_ns()) + " (t = " + seconds_text(last_ns) +
+                 ")";
       std::string came;
       for (const hal::CanFrame& frame : tcu_frames_) {
         for (const TcuMessageStats& s : monitor_.messages()) {
@@ -549,8 +546,9 @@ class Runner {
       std::cout << line.data();
     }
     for (const FaultSpec& spec : faults_.specs()) {
-      std::cout << "  fault injected      : " << spec.text << " (from " << seconds(spec.start_ns)
-                << (spec.end_ns ? " to " + seconds(*spec.end_ns) : std::string()) << ")\n";
+      std::cout << "  fault injected      : " << spec.text << " (from "
+                << seconds_text(spec.start_ns)
+                << (spec.end_ns ? " to " + seconds_text(*spec.end_ns) : std::string()) << ")\n";
     }
     if (options_.external_driver) {
       std::cout << "  driver controls     : from another node on the bus (plant sends none)\n";

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "flyshift/can/flyshift.hpp"
+#include "flyshift/plant/hil/seconds_text.hpp"
 
 namespace flyshift::plant::hil {
 
@@ -30,12 +31,6 @@ bool e2e_ok(const hal::CanFrame& frame) {
 template <typename Message>
 bool unpacked(const hal::CanFrame& frame, typename Message::template Physical<double>& m) {
   return Message::unpack(frame.payload(), m).frame_done();
-}
-
-std::string seconds(std::int64_t ns) {
-  std::array<char, 32> buffer{};
-  std::snprintf(buffer.data(), buffer.size(), "%.3f s", static_cast<double>(ns) * 1e-9);
-  return buffer.data();
 }
 
 }  // namespace
@@ -256,7 +251,8 @@ std::vector<std::string> TcuMonitor::overdue(std::int64_t now_ns, std::int64_t s
     const std::int64_t cycle_ns = static_cast<std::int64_t>(s.cycle_ms) * 1'000'000;
     if (s.seen && now_ns - s.last_ns < cycle_ns) continue;  // not due yet
     missing.push_back(std::string(s.name) + " (every " + std::to_string(s.cycle_ms) + " ms, " +
-                      (s.seen ? "last at " + seconds(s.last_ns) : std::string("never seen")) + ")");
+                      (s.seen ? "last at " + seconds_text(s.last_ns) : std::string("never seen")) +
+                      ")");
   }
   return missing;
 }
@@ -280,7 +276,7 @@ std::string TcuMonitor::format_report() const {
     text += ' ';
     text += mode_name(change.mode);
     text += " from ";
-    text += seconds(change.at_ns);
+    text += seconds_text(change.at_ns);
     text += ';';
   }
   if (mode_change_count_ > mode_changes_.size()) {
@@ -294,7 +290,7 @@ std::string TcuMonitor::format_report() const {
     for (std::size_t k = 0; k < kFaultFlagNames.size(); ++k) {
       if (fault_first_ns_[k] < 0) continue;
       flags += (flags.empty() ? "" : ", ") + std::string(kFaultFlagNames[k]) + " from " +
-               seconds(fault_first_ns_[k]);
+               seconds_text(fault_first_ns_[k]);
     }
     std::string codes;
     for (int code : fault_codes_seen_)
