@@ -20,3 +20,8 @@ add_test(NAME lint.tidy.tools.other
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-lint.sh tidy ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR} tools --exclude tools/dbc tools/sim tools/plant tools/scenario)
 set_tests_properties(lint.tidy.tools.other PROPERTIES LABELS "lint" TIMEOUT 1200 COST 1000)
+# The tidy driver itself: a finding is reported through a unity file and through the
+# one-by-one fallback, and a clean part passes.
+add_test(NAME lint.tidy.selftest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tidy_selftest.sh
+                                         ${PROJECT_SOURCE_DIR})
+set_tests_properties(lint.tidy.selftest PROPERTIES LABELS "lint" TIMEOUT 120)
