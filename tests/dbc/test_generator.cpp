@@ -50,6 +50,16 @@ TEST(DbcGenerator, RefusesExtendedMultiplexingAndSignalsBeyondTheMessage) {
   EXPECT_EQ(too_long.diagnostics[0].location.line, 3U);
 }
 
+// A [min|max] beyond int64 bounds nothing an integer signal holds: the raw range stays
+// (fuzz find: casting max 4.3e29 to int64 was undefined behaviour).
+TEST(DbcGenerator, IntegerRangeBeyondSixtyFourBitsKeepsTheRawRange) {
+  const auto header =
+      generate("BU_: A\nBO_ 1 M: 2 A\n SG_ Big : 0|16@1+ (1,0) [-1e30|4.3e29] \"\" A\n");
+  ASSERT_TRUE(header.ok);
+  EXPECT_NE(header.text.find("IntegerSignal kLimits{0LL, 65535LL}"), std::string::npos)
+      << header.text;
+}
+
 TEST(DbcGenerator, E2eNeedsAByteAlignedCrc) {
   const auto header = generate(
       "BU_: A\nBO_ 1 M: 2 A\n SG_ C : 4|8@1+ (1,0) [0|255] \"\" A\n SG_ N : 0|4@1+ (1,0) [0|15] "

@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <set>
@@ -13,6 +14,17 @@
 
 namespace flyshift::dbc {
 namespace {
+
+// A DBC bound as an int64, saturated: a [min|max] beyond int64 bounds nothing an int64
+// raw value can hold, and casting it would be undefined (fuzz find: max 4.3e29); NaN is no
+// bound.
+std::int64_t saturated_int64(double value, std::int64_t if_nan) {
+  constexpr double kTwoTo63 = 9223372036854775808.0;
+  if (std::isnan(value)) return if_nan;
+  if (value >= kTwoTo63) return std::numeric_limits<std::int64_t>::max();
+  if (value < -kTwoTo63) return std::numeric_limits<std::int64_t>::min();
+  return static_cast<std::int64_t>(value);
+}
 
 constexpr std::array<std::string_view, 97> kCppKeywords = {"alignas",
                                                            "alignof",
@@ -483,8 +495,8 @@ class Generator {
     auto high = s.bit_length >= 63 ? std::numeric_limits<std::int64_t>::max()
                                    : static_cast<std::int64_t>(raw_maximum(s));
     if (p.kind == MemberKind::integer && s.has_physical_range()) {
-      low = std::max(low, static_cast<std::int64_t>(std::ceil(s.minimum)));
-      high = std::min(high, static_cast<std::int64_t>(std::floor(s.maximum)));
+      low = std::max(low, saturated_int64(std::ceil(s.minimum), low));
+      high = std::min(high, saturated_int64(std::floor(s.maximum), high));
       if (high < low) high = low;
     }
     return {low, high};
