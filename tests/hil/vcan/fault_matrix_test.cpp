@@ -166,6 +166,9 @@ std::int64_t event_step(const std::string& log, const std::vector<std::string>& 
 // reached both processes before they stop.
 constexpr std::uint32_t kBabbleFromStep = 500;
 constexpr std::uint32_t kBabbleUntilStep = 2800;
+// At most this many ticks' frames at once (4.5 frames a tick): 72, against the 256 frames
+// flyshift-tcu holds for one lockstep step.
+constexpr std::size_t kCatchUpTicks = 16;
 
 // A babbling node's frame n: 8 bytes on identifiers outside the contract, half of them of
 // a higher priority than any on the bus (0x001..0x00F), half 0x600..0x6FF.
@@ -197,9 +200,10 @@ void run_row(const Reaction& r, const std::string& name, RowFigures& figures) {
     node = std::make_unique<TickNode>(
         vcan0(), [&](std::uint32_t k, std::size_t queued, hal::SocketCanBus& bus) {
           if (k < kBabbleFromStep || k >= kBabbleUntilStep) return;
-          // Late (a busy host): the frames of this tick would have been on the bus by now, and
-          // sent in a burst they would be more than 100 % of it.
-          if (queued > 0) {
+          // Late by many ticks (a busy host, or UML's one CPU): those ticks' frames, sent at
+          // once, would be more than 100 % of the bus between two steps and overflow what a
+          // lockstep step holds; a late node catches up on the last kCatchUpTicks only.
+          if (queued >= kCatchUpTicks) {
             ++node_late_ticks;
             return;
           }
@@ -331,9 +335,9 @@ void run_row(const Reaction& r, const std::string& name, RowFigures& figures) {
     // Every tick of the window the babbler was in time for had its frames (4.5 a tick on
     // average), all of them reached both processes, none was lost, and the TCU counted
     // them as foreign. Its own frames on time: the plant's tx_timing invariant, in lockstep.
-    // The babbler skips the ticks it is late for, so that a busy host cannot turn it into
-    // bursts beyond 100 % bus load (UML has one CPU for the TCU, the plant and this node);
-    // at least half the window must have been served.
+    // The babbler skips the ticks it is more than kCatchUpTicks late for, so that a busy
+    // host cannot turn it into bursts beyond 100 % bus load (UML has one CPU for the TCU,
+    // the plant and this node); at least half the window must have been served.
     const std::uint64_t window = kBabbleUntilStep - kBabbleFromStep;
     const std::uint64_t expected = node_sent.load();
     EXPECT_EQ(node_refused.load(), 0U);
