@@ -1,10 +1,17 @@
 // flyshift-plant's command line on the host (no CAN needed): the calibration it writes for
 // flyshift-tcu is SIL's to the last bit, and bad input is a located error.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "child_process.hpp"
 #include "flyshift/firmware/calibration_table.hpp"
@@ -102,6 +109,98 @@ TEST(PlantCli, OtherBadInput) {
   r = run({kPlant, up, "--can", "vcan0", "--strategy", "fastest"});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("--strategy"), std::string::npos) << r.output;
+}
+
+// The bad-input catalogue (issue 8): every kind of bad scenario file and option value gives
+// one message naming the file (and line) or the option, a non-zero exit and no crash, and
+// leaves what the run would write - the candump recording, the CSV, the calibration file -
+// as it was: an earlier output is not destroyed and no partial one is left.
+TEST(PlantCli, BadInputCatalogue) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("flyshift-plant-bad-input-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto write = [&dir](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name, std::ios::binary) << text;
+    return (dir / name).string();
+  };
+  const auto slurp = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string up = kScenarios + "/closed_loop/upshift.toml";
+  const std::string scenario = slurp(up);
+  ASSERT_GT(scenario.size(), 200U);
+  std::string binary(4096, '\0');
+  for (std::size_t i = 0; i < binary.size(); ++i)
+    binary[i] = static_cast<char>(i * 131 + 7);
+  std::string utf16 = "\xff\xfe";
+  for (const char c : scenario.substr(0, 400)) {
+    utf16 += c;
+    utf16 += '\0';
+  }
+  const std::string missing = (dir / "absent.toml").string();
+  const std::string empty = write("empty.toml", "");
+  const std::string garbage = write("garbage.toml", binary);
+  const std::string wide = write("utf16.toml", utf16);
+  const std::string truncated = write("truncated.toml", scenario.substr(0, scenario.size() / 3));
+  std::string absurd = scenario;
+  const std::size_t v0 = absurd.find("v0_kmh = 10.0");
+  ASSERT_NE(v0, std::string::npos);
+  absurd.replace(v0, 13, "v0_kmh = 1e300");
+  const std::string huge = write("huge.toml", absurd);
+  const std::string record = write("earlier.log", "(0.000000) vcan0 123#00\n");
+  const std::string csv = write("earlier.csv", "t_s\n0\n");
+  const std::string calibration = write("earlier-calibration.toml", "mass_kg = 1300.0\n");
+  const std::vector<std::string> outputs{"--record", record, "--out", csv};
+
+  struct BadCase {
+    const char* what;
+    std::vector<std::string> arguments;
+    std::string named;  // what the message must name
+  };
+  const std::vector<BadCase> cases{
+      {"missing scenario", {missing, "--can", "vcan0"}, missing},
+      {"a directory", {dir.string(), "--can", "vcan0"}, dir.string()},
+      {"empty scenario", {empty, "--can", "vcan0"}, empty},
+      {"binary garbage", {garbage, "--can", "vcan0"}, garbage},
+      {"UTF-16", {wide, "--can", "vcan0"}, wide},
+      {"truncated", {truncated, "--can", "vcan0"}, truncated},
+      {"absurd number", {huge, "--can", "vcan0"}, huge + ":7:"},
+      {"unknown option", {up, "--can", "vcan0", "--frobnicate"}, "--frobnicate"},
+      {"absurd --t-end", {up, "--can", "vcan0", "--t-end", "1e300"}, "--t-end"},
+      {"--slope not a number", {up, "--can", "vcan0", "--slope", "steep"}, "--slope"},
+      {"negative --step-ms", {up, "--can", "vcan0", "--step-ms", "-1"}, "--step-ms"},
+      {"--tick-timeout-ms not a number",
+       {up, "--can", "vcan0", "--lockstep", "--tick-timeout-ms", "soon"},
+       "--tick-timeout-ms"},
+      {"calibration from a garbage scenario",
+       {garbage, "--write-calibration", calibration},
+       garbage},
+      {"calibration from a truncated scenario",
+       {truncated, "--write-calibration", calibration},
+       truncated},
+  };
+  const std::set<fs::path> before{fs::directory_iterator(dir), fs::directory_iterator()};
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.what);
+    std::vector<std::string> argv{kPlant};
+    argv.insert(argv.end(), c.arguments.begin(), c.arguments.end());
+    const bool writes_calibration =
+        std::find(argv.begin(), argv.end(), "--write-calibration") != argv.end();
+    if (!writes_calibration) argv.insert(argv.end(), outputs.begin(), outputs.end());
+    const Result r = run(argv);
+    EXPECT_GT(r.status, 0) << "a non-zero exit, not a crash (-1):\n" << r.output;
+    EXPECT_NE(r.output.find(c.named), std::string::npos) << r.output;
+    EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << r.output;
+    EXPECT_EQ(slurp(record), "(0.000000) vcan0 123#00\n");
+    EXPECT_EQ(slurp(csv), "t_s\n0\n");
+    EXPECT_EQ(slurp(calibration), "mass_kg = 1300.0\n");
+    const std::set<fs::path> after{fs::directory_iterator(dir), fs::directory_iterator()};
+    EXPECT_EQ(after, before) << "a file was left behind or removed";
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "support/run_command.hpp"
 
@@ -165,6 +168,70 @@ TEST_F(TcuCli, ABadInterfaceNameIsAClearErrorWithTwo) {
   const CommandResult r = run("--can an-interface-name-too-long");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_TRUE(contains(r.output, "bad interface name")) << r.output;
+}
+
+// The bad-input catalogue (issue 8): every kind of bad file and value a user can hand
+// flyshift-tcu gives one message that names the file (and line) or the option, a non-zero
+// exit and no crash, before any interface is opened. (An empty calibration file is not bad
+// input: it is the default calibration, documented in the README.)
+TEST_F(TcuCli, BadInputCatalogue) {
+  std::ifstream shipped_file(FLYSHIFT_TCU_DEFAULT_CALIBRATION, std::ios::binary);
+  const std::string shipped((std::istreambuf_iterator<char>(shipped_file)),
+                            std::istreambuf_iterator<char>());
+  ASSERT_GT(shipped.size(), 200U);
+  std::string binary(4096, '\0');
+  for (std::size_t i = 0; i < binary.size(); ++i)
+    binary[i] = static_cast<char>(i * 131 + 7);
+  std::string utf16 = "\xff\xfe";
+  for (const char c : shipped.substr(0, 400)) {
+    utf16 += c;
+    utf16 += '\0';
+  }
+  struct BadCase {
+    const char* what;
+    std::string arguments;
+    std::string named;  // what the message must name
+    int exit_code;
+  };
+  const std::string no_interface = std::string(kNoInterface) + " ";
+  const std::string missing = (dir_ / "absent.toml").string();
+  const std::string garbage = write("garbage.toml", binary);
+  const std::string wide = write("utf16.toml", utf16);
+  const std::string truncated = write("truncated.toml", shipped.substr(0, shipped.size() / 2));
+  const std::string huge = write("huge.toml", "upshift_rpm = 1e300\n");
+  const std::string not_a_number = write("nan.toml", "mass_kg = nan\n");
+  const std::string negative = write("negative.toml", "mass_kg = -1200.0\n");
+  const std::vector<BadCase> cases{
+      {"missing calibration", no_interface + "--calibration " + missing, missing + ":", 3},
+      {"a directory", no_interface + "--calibration " + dir_.string(), dir_.string(), 3},
+      {"binary garbage", no_interface + "--calibration " + garbage, garbage + ":1:", 3},
+      {"UTF-16", no_interface + "--calibration " + wide, wide + ":1:", 3},
+      {"truncated", no_interface + "--calibration " + truncated, truncated + ":", 3},
+      {"absurd number", no_interface + "--calibration " + huge, huge + ":1:", 3},
+      {"not a number", no_interface + "--calibration " + not_a_number, not_a_number + ":1:", 3},
+      {"negative mass", no_interface + "--calibration " + negative, negative + ":1:", 3},
+      {"unknown option", no_interface + "--frobnicate", "--frobnicate", -2},
+      {"rate not a number", no_interface + "--rate-hz 1e300", "--rate-hz", -2},
+      {"negative duration", no_interface + "--duration -5", "--duration", -2},
+      {"absurd priority", no_interface + "--rt-priority 99999", "--rt-priority", -2},
+      {"lockstep timeout not a number", no_interface + "--lockstep --lockstep-timeout soon",
+       "--lockstep-timeout", -2},
+  };
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.what);
+    const CommandResult r = run(c.arguments);
+    // -2: CLI11's own exit code for a bad option, whatever it is, but never 0 or a crash.
+    if (c.exit_code >= 0) {
+      EXPECT_EQ(r.exit_code, c.exit_code) << r.output;
+    } else {
+      EXPECT_GT(r.exit_code, 0) << r.output;
+    }
+    EXPECT_NE(r.exit_code, -1) << "killed by a signal:\n" << r.output;
+    EXPECT_TRUE(contains(r.output, c.named)) << r.output;
+    // One message, not a cascade (CLI11 adds one line pointing at --help).
+    EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+    EXPECT_FALSE(contains(r.output, "fsnone0")) << "the interface was tried:\n" << r.output;
+  }
 }
 
 }  // namespace
