@@ -6,7 +6,7 @@
 #   per target (label `fuzz`): its regression inputs once each, then FLYSHIFT_FUZZ_SECONDS of
 #   fuzzing from the committed seeds with the target's dictionary, libFuzzer seed 1 (a
 #   reproducible prefix of the longer runs: run-fuzzer).
-set(flyshift_fuzz_targets dbc_parser candump_reader codec_unpack tcu_step)
+set(flyshift_fuzz_targets dbc_parser candump_reader asc_reader codec_unpack tcu_step)
 
 if(FLYSHIFT_FUZZ)
   add_custom_target(flyshift-fuzzers)
@@ -18,6 +18,7 @@ if(FLYSHIFT_FUZZ)
   endfunction()
   flyshift_add_fuzzer(dbc_parser flyshift::dbc)
   flyshift_add_fuzzer(candump_reader flyshift::hal_log)
+  flyshift_add_fuzzer(asc_reader flyshift::hal_log)
   flyshift_add_fuzzer(codec_unpack flyshift::firmware_numeric flyshift::can)
   flyshift_add_fuzzer(tcu_step flyshift::firmware flyshift::sim_output_invariants)
   return()

@@ -1,0 +1,90 @@
+// libFuzzer target: the Vector ASC reader on arbitrary bytes. The first byte picks the
+// streaming reader's buffer size (small, so that refills and over-long lines happen).
+// Properties: every line the line parser takes as a frame is written back by the formatter
+// and parses, in a fresh context (hex, absolute times), to the same frame, channel and
+// direction, its time within the formatter's microsecond; the streaming reader meets the
+// same frames as the line parser when no line exceeds its buffer; every error names a line
+// and a column inside it and gives a reason.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <string_view>
+
+#include "flyshift/hal/asc_log.hpp"
+#include "flyshift/hal/byte_source.hpp"
+#include "fuzz_check.hpp"
+
+namespace {
+
+namespace hal = flyshift::hal;
+using hal::AscLineKind;
+
+// Parses one line in `context` (the header lines change it) and checks the format/parse
+// round trip; true when it is a frame.
+bool round_trip(std::string_view line, hal::AscContext& context) {
+  hal::CanFrame frame{};
+  hal::AscLineInfo info;
+  hal::CandumpLineError error;
+  const AscLineKind kind = hal::parse_asc_line(line, context, frame, info, error);
+  if (kind == AscLineKind::kError) {
+    FLYSHIFT_FUZZ_CHECK(error.column >= 1 && error.column <= line.size() + 1);
+    FLYSHIFT_FUZZ_CHECK(error.reason != nullptr && error.reason[0] != '\0');
+  }
+  if (kind != AscLineKind::kFrame) return false;
+  FLYSHIFT_FUZZ_CHECK(frame.timestamp_ns >= 0);
+  if (info.channel.size() > 256) return true;  // the buffer below bounds the channel name
+  std::array<char, hal::kAscMaxLineLengthWithoutChannel + 256> out{};
+  const std::size_t written = hal::format_asc_line(frame, info.channel, info.direction, out);
+  FLYSHIFT_FUZZ_CHECK(written > 1 && out[written - 1] == '\n');
+  hal::AscContext fresh;
+  hal::CanFrame again{};
+  hal::AscLineInfo again_info;
+  const AscLineKind again_kind = hal::parse_asc_line(std::string_view(out.data(), written - 1),
+                                                     fresh, again, again_info, error);
+  FLYSHIFT_FUZZ_CHECK(again_kind == AscLineKind::kFrame);
+  FLYSHIFT_FUZZ_CHECK(again.same_content(frame));
+  const std::int64_t drift_ns = again.timestamp_ns - frame.timestamp_ns;
+  FLYSHIFT_FUZZ_CHECK(drift_ns > -1000 && drift_ns < 1000);
+  FLYSHIFT_FUZZ_CHECK(again_info.channel == info.channel);
+  FLYSHIFT_FUZZ_CHECK(again_info.direction == info.direction);
+  return true;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  const std::size_t buffer_bytes = 16 + static_cast<std::size_t>(data[0]) * 4;
+  const std::string_view text(reinterpret_cast<const char*>(data + 1), size - 1);
+
+  hal::AscContext context;
+  std::uint64_t frames = 0;
+  std::size_t longest_line = 0;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view line = text.substr(begin, end - begin);
+    longest_line = line.size() > longest_line ? line.size() : longest_line;
+    frames += round_trip(line, context) ? 1U : 0U;
+    begin = end + 1;
+  }
+
+  std::istringstream input{std::string(text)};
+  hal::StreamByteSource source(input);
+  hal::AscReader reader(source, buffer_bytes);
+  hal::CandumpRecord record;
+  std::uint64_t read = 0;
+  while (reader.next(record)) {
+    FLYSHIFT_FUZZ_CHECK(record.line_number >= 1 && record.line_number <= reader.lines_read());
+    ++read;
+  }
+  FLYSHIFT_FUZZ_CHECK(read == reader.frames_read());
+  for (const hal::LogLineError& error : reader.errors()) {
+    FLYSHIFT_FUZZ_CHECK(error.line_number >= 1 && error.column >= 1 && !error.reason.empty());
+  }
+  if (longest_line + 1 < buffer_bytes) FLYSHIFT_FUZZ_CHECK(read == frames);
+  return 0;
+}
