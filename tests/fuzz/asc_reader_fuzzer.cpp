@@ -2,7 +2,8 @@
 // streaming reader's buffer size (small, so that refills and over-long lines happen).
 // Properties: every line the line parser takes as a frame is written back by the formatter
 // and parses, in a fresh context (hex, absolute times), to the same frame, channel and
-// direction, its time within the formatter's microsecond; the streaming reader meets the
+// direction (an error frame's excepted: the format has none for it), its time within the
+// formatter's microsecond; the streaming reader meets the
 // same frames as the line parser when no line exceeds its buffer; every error names a line
 // and a column inside it and gives a reason.
 #include <array>
@@ -48,7 +49,9 @@ bool round_trip(std::string_view line, hal::AscContext& context) {
   const std::int64_t drift_ns = again.timestamp_ns - frame.timestamp_ns;
   FLYSHIFT_FUZZ_CHECK(drift_ns > -1000 && drift_ns < 1000);
   FLYSHIFT_FUZZ_CHECK(again_info.channel == info.channel);
-  FLYSHIFT_FUZZ_CHECK(again_info.direction == info.direction);
+  // The writer's error-frame line (`TIME CH ErrorFrame`, as python-can writes it) has no
+  // direction field: only an error frame read from a CANFD line had one to lose.
+  if (!frame.is_error()) FLYSHIFT_FUZZ_CHECK(again_info.direction == info.direction);
   return true;
 }
 
