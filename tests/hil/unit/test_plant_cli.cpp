@@ -7,8 +7,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <set>
+#include <sstream>
 #include <string>
 #include <variant>
 #include <vector>
@@ -126,8 +126,10 @@ TEST(PlantCli, BadInputCatalogue) {
     return (dir / name).string();
   };
   const auto slurp = [](const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // Through rdbuf, not istreambuf_iterator: GCC 12 -O3's -Wnull-dereference false positive.
+    std::ostringstream text;
+    text << std::ifstream(path, std::ios::binary).rdbuf();
+    return text.str();
   };
   const std::string up = kScenarios + "/closed_loop/upshift.toml";
   const std::string scenario = slurp(up);

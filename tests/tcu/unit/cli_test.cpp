@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -175,9 +175,11 @@ TEST_F(TcuCli, ABadInterfaceNameIsAClearErrorWithTwo) {
 // exit and no crash, before any interface is opened. (An empty calibration file is not bad
 // input: it is the default calibration, documented in the README.)
 TEST_F(TcuCli, BadInputCatalogue) {
-  std::ifstream shipped_file(FLYSHIFT_TCU_DEFAULT_CALIBRATION, std::ios::binary);
-  const std::string shipped((std::istreambuf_iterator<char>(shipped_file)),
-                            std::istreambuf_iterator<char>());
+  // Through rdbuf, not istreambuf_iterator: GCC 12 at -O3 warns of a null dereference in
+  // the latter (-Wnull-dereference, a false positive that -Werror turns into an error).
+  std::ostringstream shipped_text;
+  shipped_text << std::ifstream(FLYSHIFT_TCU_DEFAULT_CALIBRATION, std::ios::binary).rdbuf();
+  const std::string shipped = shipped_text.str();
   ASSERT_GT(shipped.size(), 200U);
   std::string binary(4096, '\0');
   for (std::size_t i = 0; i < binary.size(); ++i)
