@@ -241,7 +241,8 @@ Timing timing_of(const std::string& plant, const std::string& tcu) {
 // of 22.9 s). Gears and the number of shifts must be the same.
 //
 // A run without real time is no test of that: when the plant or the TCU lost more than
-// 0.5 % of its periods (a host too busy for UML), the test is skipped, loudly.
+// 0.5 % of its periods (a host too busy for UML), or the TCU saw a message time out, the
+// test is skipped, loudly.
 TEST(RealTime, UpShiftFiguresWithinToleranceOfSil) {
   const bool one_cpu = std::thread::hardware_concurrency() == 1;
   const std::string scenario =
@@ -266,6 +267,18 @@ TEST(RealTime, UpShiftFiguresWithinToleranceOfSil) {
     GTEST_SKIP() << "no real time here: the plant integrated " << timing.plant_skipped << " of "
                  << periods << " periods without frames, the TCU skipped " << timing.tcu_skipped
                  << " periods; the host is too busy for real time under User-Mode Linux";
+  }
+  // Nor is a run in which the transport lost messages: the TCU saw a message time out (its
+  // LimpHome, as the fault matrix shows for a lost message), which SIL's run did not have,
+  // so the two runs no longer had the same inputs. Under UML a stall of a few tens of ms
+  // does that; the notes of issue 5 track the runs where it also moved a shift by seconds.
+  const std::size_t modes = plant.text.find("TCU modes");
+  const std::size_t modes_end = plant.text.find('\n', modes);
+  if (modes != std::string::npos &&
+      plant.text.substr(modes, modes_end - modes).find("LimpHome") != std::string::npos) {
+    GTEST_SKIP() << "the transport lost messages in real time (the TCU went LimpHome: "
+                 << plant.text.substr(modes, modes_end - modes)
+                 << "); the figures cannot be compared with SIL's";
   }
   EXPECT_EQ(plant.status, 0) << plant.text;
   const ReportFigures s = report_figures(sil.text);
