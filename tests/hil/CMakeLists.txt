@@ -14,7 +14,8 @@ add_executable(flyshift-test-hil-unit
   unit/test_tcu_monitor.cpp
   unit/test_plant_cli.cpp
   ${PROJECT_SOURCE_DIR}/tests/vcan/child_process.cpp)
-target_include_directories(flyshift-test-hil-unit PRIVATE ${PROJECT_SOURCE_DIR}/tests/vcan)
+target_include_directories(flyshift-test-hil-unit PRIVATE ${PROJECT_SOURCE_DIR}/tests/vcan
+                                                        ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(flyshift-test-hil-unit PRIVATE flyshift::plant_hil flyshift::tcu_linux
                                                      GTest::gtest_main flyshift::warnings)
 target_compile_definitions(flyshift-test-hil-unit PRIVATE

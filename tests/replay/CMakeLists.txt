@@ -14,6 +14,7 @@ add_test(NAME replay.make_logs
 set_tests_properties(replay.make_logs PROPERTIES FIXTURES_SETUP replay_logs)
 
 add_executable(flyshift-test-replay test_replay_cli.cpp test_frame_comparison.cpp)
+target_include_directories(flyshift-test-replay PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(flyshift-test-replay PRIVATE flyshift::replay flyshift::can ZLIB::ZLIB
                                                    GTest::gtest_main flyshift::warnings)
 target_compile_definitions(flyshift-test-replay PRIVATE

@@ -22,6 +22,7 @@
 #include "flyshift/can/flyshift.hpp"
 #include "flyshift/hal/asc_log.hpp"
 #include "flyshift/hal/can_log_reader.hpp"
+#include "support/bad_input.hpp"
 
 namespace {
 
@@ -460,14 +461,8 @@ TEST_F(Replay, BadInputGivesOneLocatedMessageExitThreeAndNoOutput) {
   const std::string log = quoted(kLog);
   const std::string whole_gz = gzip("whole.log.gz", slurp(kLog));
   const std::string half = slurp(whole_gz).substr(0, slurp(whole_gz).size() / 2);
-  std::string utf16 = "\xff\xfe";
-  for (const char c : slurp(kLog).substr(0, 2000)) {
-    utf16 += c;
-    utf16 += '\0';
-  }
-  std::string binary(4096, '\0');
-  for (std::size_t i = 0; i < binary.size(); ++i)
-    binary[i] = static_cast<char>(i * 131 + 7);
+  const std::string utf16 = flyshift::test_support::utf16_le(slurp(kLog).substr(0, 2000));
+  const std::string binary = flyshift::test_support::binary_garbage();
   const std::string bad_value = calibration_with("upshift_rpm", "1e300");
   const std::string precious = write("precious.csv", "earlier output\n");
   const std::vector<BadCase> cases{

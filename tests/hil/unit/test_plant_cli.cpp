@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sstream>
 #include <string>
 #include <variant>
 #include <vector>
@@ -18,6 +17,7 @@
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
 #include "flyshift/tcu_linux/calibration_file.hpp"
+#include "support/bad_input.hpp"
 
 namespace flyshift::plant::hil {
 namespace {
@@ -125,27 +125,14 @@ TEST(PlantCli, BadInputCatalogue) {
     std::ofstream(dir / name, std::ios::binary) << text;
     return (dir / name).string();
   };
-  const auto slurp = [](const std::string& path) {
-    // Through rdbuf, not istreambuf_iterator: GCC 12 -O3's -Wnull-dereference false positive.
-    std::ostringstream text;
-    text << std::ifstream(path, std::ios::binary).rdbuf();
-    return text.str();
-  };
+
   const std::string up = kScenarios + "/closed_loop/upshift.toml";
-  const std::string scenario = slurp(up);
+  const std::string scenario = test_support::read_file(up);
   ASSERT_GT(scenario.size(), 200U);
-  std::string binary(4096, '\0');
-  for (std::size_t i = 0; i < binary.size(); ++i)
-    binary[i] = static_cast<char>(i * 131 + 7);
-  std::string utf16 = "\xff\xfe";
-  for (const char c : scenario.substr(0, 400)) {
-    utf16 += c;
-    utf16 += '\0';
-  }
   const std::string missing = (dir / "absent.toml").string();
   const std::string empty = write("empty.toml", "");
-  const std::string garbage = write("garbage.toml", binary);
-  const std::string wide = write("utf16.toml", utf16);
+  const std::string garbage = write("garbage.toml", test_support::binary_garbage());
+  const std::string wide = write("utf16.toml", test_support::utf16_le(scenario.substr(0, 400)));
   const std::string truncated = write("truncated.toml", scenario.substr(0, scenario.size() / 3));
   std::string absurd = scenario;
   const std::size_t v0 = absurd.find("v0_kmh = 10.0");
@@ -196,9 +183,9 @@ TEST(PlantCli, BadInputCatalogue) {
     EXPECT_GT(r.status, 0) << "a non-zero exit, not a crash (-1):\n" << r.output;
     EXPECT_NE(r.output.find(c.named), std::string::npos) << r.output;
     EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << r.output;
-    EXPECT_EQ(slurp(record), "(0.000000) vcan0 123#00\n");
-    EXPECT_EQ(slurp(csv), "t_s\n0\n");
-    EXPECT_EQ(slurp(calibration), "mass_kg = 1300.0\n");
+    EXPECT_EQ(test_support::read_file(record), "(0.000000) vcan0 123#00\n");
+    EXPECT_EQ(test_support::read_file(csv), "t_s\n0\n");
+    EXPECT_EQ(test_support::read_file(calibration), "mass_kg = 1300.0\n");
     const std::set<fs::path> after{fs::directory_iterator(dir), fs::directory_iterator()};
     EXPECT_EQ(after, before) << "a file was left behind or removed";
   }

@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "support/bad_input.hpp"
 #include "support/run_command.hpp"
 
 namespace flyshift {
@@ -175,20 +175,8 @@ TEST_F(TcuCli, ABadInterfaceNameIsAClearErrorWithTwo) {
 // exit and no crash, before any interface is opened. (An empty calibration file is not bad
 // input: it is the default calibration, documented in the README.)
 TEST_F(TcuCli, BadInputCatalogue) {
-  // Through rdbuf, not istreambuf_iterator: GCC 12 at -O3 warns of a null dereference in
-  // the latter (-Wnull-dereference, a false positive that -Werror turns into an error).
-  std::ostringstream shipped_text;
-  shipped_text << std::ifstream(FLYSHIFT_TCU_DEFAULT_CALIBRATION, std::ios::binary).rdbuf();
-  const std::string shipped = shipped_text.str();
+  const std::string shipped = test_support::read_file(FLYSHIFT_TCU_DEFAULT_CALIBRATION);
   ASSERT_GT(shipped.size(), 200U);
-  std::string binary(4096, '\0');
-  for (std::size_t i = 0; i < binary.size(); ++i)
-    binary[i] = static_cast<char>(i * 131 + 7);
-  std::string utf16 = "\xff\xfe";
-  for (const char c : shipped.substr(0, 400)) {
-    utf16 += c;
-    utf16 += '\0';
-  }
   struct BadCase {
     const char* what;
     std::string arguments;
@@ -197,8 +185,8 @@ TEST_F(TcuCli, BadInputCatalogue) {
   };
   const std::string no_interface = std::string(kNoInterface) + " ";
   const std::string missing = (dir_ / "absent.toml").string();
-  const std::string garbage = write("garbage.toml", binary);
-  const std::string wide = write("utf16.toml", utf16);
+  const std::string garbage = write("garbage.toml", test_support::binary_garbage());
+  const std::string wide = write("utf16.toml", test_support::utf16_le(shipped.substr(0, 400)));
   const std::string truncated = write("truncated.toml", shipped.substr(0, shipped.size() / 2));
   const std::string huge = write("huge.toml", "upshift_rpm = 1e300\n");
   const std::string not_a_number = write("nan.toml", "mass_kg = nan\n");
