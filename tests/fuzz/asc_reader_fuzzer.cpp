@@ -16,6 +16,7 @@
 #include "flyshift/hal/asc_log.hpp"
 #include "flyshift/hal/byte_source.hpp"
 #include "fuzz_check.hpp"
+#include "log_fuzz_input.hpp"
 
 namespace {
 
@@ -59,35 +60,16 @@ bool round_trip(std::string_view line, hal::AscContext& context) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  const std::size_t buffer_bytes = 16 + static_cast<std::size_t>(data[0]) * 4;
-  const std::string_view text(reinterpret_cast<const char*>(data + 1), size - 1);
-
+  const flyshift::fuzz::LogInput in = flyshift::fuzz::log_input(data, size);
   hal::AscContext context;
   std::uint64_t frames = 0;
-  std::size_t longest_line = 0;
-  std::size_t begin = 0;
-  while (begin < text.size()) {
-    std::size_t end = text.find('\n', begin);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(begin, end - begin);
-    longest_line = line.size() > longest_line ? line.size() : longest_line;
-    frames += round_trip(line, context) ? 1U : 0U;
-    begin = end + 1;
-  }
-
-  std::istringstream input{std::string(text)};
+  const std::size_t longest_line =
+      flyshift::fuzz::for_each_line(in.text, [&frames, &context](std::string_view line) {
+        frames += round_trip(line, context) ? 1U : 0U;
+      });
+  std::istringstream input{std::string(in.text)};
   hal::StreamByteSource source(input);
-  hal::AscReader reader(source, buffer_bytes);
-  hal::CandumpRecord record;
-  std::uint64_t read = 0;
-  while (reader.next(record)) {
-    FLYSHIFT_FUZZ_CHECK(record.line_number >= 1 && record.line_number <= reader.lines_read());
-    ++read;
-  }
-  FLYSHIFT_FUZZ_CHECK(read == reader.frames_read());
-  for (const hal::LogLineError& error : reader.errors()) {
-    FLYSHIFT_FUZZ_CHECK(error.line_number >= 1 && error.column >= 1 && !error.reason.empty());
-  }
-  if (longest_line + 1 < buffer_bytes) FLYSHIFT_FUZZ_CHECK(read == frames);
+  hal::AscReader reader(source, in.buffer_bytes);
+  flyshift::fuzz::check_reader(reader, frames, longest_line, in.buffer_bytes);
   return 0;
 }
