@@ -341,10 +341,10 @@ class Runner {
     for (;;) {
       pollfd readable{bus_.native_handle(), POLLIN, 0};
       const int ready = ::poll(&readable, 1, timeout_ms);
-      if (ready < 0 && errno == EINTR) {
-        if (stop_ != 0) return kExitInterrupted;
-        continue;
-      }
+      // A stop request (SIGINT, SIGTERM) ends the run after this step: its tick is out, so
+      // the step's frames up to the ack still go into the log (the run loop stops before the
+      // next tick), and the recording ends complete. The timeout bounds the wait as ever.
+      if (ready < 0 && errno == EINTR) continue;
       if (ready == 0) return ack_timeout(k, now_ns, timeout_ms);
       for (;;) {
         const hal::ReceiveStatus status = bus_.receive(frame);
