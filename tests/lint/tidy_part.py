@@ -138,8 +138,7 @@ def main(argv):
                 first = COMPILE_ERROR.search(output).group(0)
                 notes.append(f"lint: {len(members)} units do not compile as one ({first}); "
                              "tidied one by one")
-                for member, own in zip(members, pool.map(
-                        lambda m: run_tidy(build_dir, m), members)):
+                for own in pool.map(lambda m: run_tidy(build_dir, m), members):
                     shown.extend(findings(own))
                 continue
             shown.extend(findings(output))
