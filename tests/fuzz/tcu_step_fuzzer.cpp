@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <memory>
 #include <span>
 #include <vector>
@@ -49,6 +50,17 @@ class Input {
   Input(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
   [[nodiscard]] bool empty() const { return at_ >= size_; }
   std::uint8_t byte() { return at_ < size_ ? data_[at_++] : 0U; }
+
+  // The steps of the leading run records (record 0), as run() would count them, capped at
+  // kMaxSteps; consumes them. The state after them depends on that count alone.
+  std::uint32_t leading_run_steps() {
+    std::uint32_t steps = 0;
+    while (!empty() && steps < kMaxSteps && (data_[at_] & 7U) == 0) {
+      ++at_;
+      steps = std::min(steps + 1U + byte(), kMaxSteps);
+    }
+    return steps;
+  }
 
  private:
   const std::uint8_t* data_;
@@ -137,11 +149,45 @@ std::array<Channel, fw::kRxMessageCount> cruising_car() {
           channel<can::SPD_FlywheelSpeed>(flywheel), channel<can::DRV_DriverControls>(driver)};
 }
 
+// The steps run, with libFuzzer's final stats (-print_final_stats=1): what an input costs
+// is its steps; those a kept cruising state saved are not counted.
+struct StepStats {
+  std::uint64_t inputs = 0;
+  std::uint64_t steps = 0;
+  StepStats() = default;
+  StepStats(const StepStats&) = delete;
+  StepStats& operator=(const StepStats&) = delete;
+  StepStats(StepStats&&) = delete;
+  StepStats& operator=(StepStats&&) = delete;
+  ~StepStats() {
+    if (inputs == 0) return;
+    std::fprintf(stderr, "stat::tcu_steps: %llu\nstat::tcu_steps_per_input: %llu\n",
+                 static_cast<unsigned long long>(steps),
+                 static_cast<unsigned long long>(steps / inputs));
+  }
+};
+
+StepStats& step_stats() {
+  static StepStats stats;
+  return stats;
+}
+
+// Copyable, so that a configured or cruising state can be kept and copied per input instead
+// of being built again: a copy is exact (the TCU's state is plain data), so an input starts
+// from the very state its own prefix would have led to.
 class Harness {
  public:
-  Harness() : tcu_(std::make_unique<fw::Tcu<double>>()), invariants_(limits()) {
-    static_cast<void>(tcu_->configure(fw::Calibration<double>{}));
-    FLYSHIFT_FUZZ_CHECK(tcu_->diagnostics().calibration.ok());
+  Harness() : invariants_(limits()) {
+    static_cast<void>(tcu_.configure(fw::Calibration<double>{}));
+    FLYSHIFT_FUZZ_CHECK(tcu_.diagnostics().calibration.ok());
+  }
+
+  [[nodiscard]] std::uint32_t steps() const { return steps_; }
+
+  // `count` steps of the cruising car, as run records do.
+  void cruise(std::uint32_t count) {
+    while (steps_ < count)
+      step();
   }
 
   void run(Input& in) {
@@ -171,13 +217,13 @@ class Harness {
           vehicle_lag_ns_ += static_cast<std::int64_t>(in.byte()) * kMs;
           break;
         case 6:
-          for (int n = 1 + (in.byte() & 63U); n > 0 && pending_.size() < 256; --n)
+          for (int n = 1 + static_cast<int>(in.byte() & 63U); n > 0 && pending_.size() < 256; --n)
             if (have_raw_) pending_.push_back(last_raw_);
           break;
         default:
           // A reset: the same object reconfigured, as the Linux port does on a restart;
           // the invariants start over with it.
-          static_cast<void>(tcu_->configure(fw::Calibration<double>{}));
+          static_cast<void>(tcu_.configure(fw::Calibration<double>{}));
           invariants_ = flyshift::sim::OutputInvariants(limits());
           accepted_before_ = {};
           break;
@@ -187,7 +233,7 @@ class Harness {
 
   // One line on where the input took the TCU (FLYSHIFT_FUZZ_TRACE=1, to check the seeds).
   void trace() const {
-    const fw::TcuDiagnostics<double>& d = tcu_->diagnostics();
+    const fw::TcuDiagnostics<double>& d = tcu_.diagnostics();
     std::fprintf(stderr, "%u steps to %.3f s: TCU in %s, %u foreign frames, %u timing faults\n",
                  steps_, static_cast<double>(tcu_now_ns_) * 1e-9, fw::operating_mode_name(d.mode),
                  d.foreign_frames, d.timing_faults);
@@ -244,7 +290,7 @@ class Harness {
     if (pending_.size() < 256) pending_.push_back(frame);
   }
 
-  void send(Channel& c, std::vector<CanFrame>& out) {
+  void send(Channel& c, std::vector<CanFrame>& out) const {
     CanFrame frame{};
     frame.id = c.id;
     frame.length = static_cast<std::uint8_t>(c.length);
@@ -295,6 +341,7 @@ class Harness {
 
   void step() {
     ++steps_;
+    ++step_stats().steps;
     now_ns_ += spacing_ns_;
     spacing_ns_ = kMs;
     received_.clear();
@@ -306,9 +353,9 @@ class Harness {
     received_.insert(received_.end(), pending_.begin(), pending_.end());
     pending_.clear();
     std::array<CanFrame, fw::kMaxTxFramesPerStep + 2> sent{};
-    const std::size_t count = tcu_->step(now_ns_, received_, sent);
+    const std::size_t count = tcu_.step(now_ns_, received_, sent);
     FLYSHIFT_FUZZ_CHECK(count <= fw::kMaxTxFramesPerStep);
-    const fw::TcuDiagnostics<double>& d = tcu_->diagnostics();
+    const fw::TcuDiagnostics<double>& d = tcu_.diagnostics();
     FLYSHIFT_FUZZ_CHECK(d.tx_overflows == 0 && d.tx_refused == 0);
     // The TCU's time never runs backwards; judge it on the same clock.
     tcu_now_ns_ = std::max(tcu_now_ns_, now_ns_);
@@ -328,7 +375,7 @@ class Harness {
     }
   }
 
-  std::unique_ptr<fw::Tcu<double>> tcu_;
+  fw::Tcu<double> tcu_;
   flyshift::sim::OutputInvariants invariants_;
   std::array<Channel, fw::kRxMessageCount> channels_ = cruising_car();
   std::array<std::uint32_t, fw::kRxMessageCount> accepted_before_{};
@@ -343,13 +390,39 @@ class Harness {
   std::uint32_t steps_ = 0;
 };
 
+// The state after n plain cruising steps from t = 0 (a configured TCU for n = 0), by n.
+// Every seed, and so most of what the fuzzer derives from them, starts with hundreds of
+// such steps, the same for every input: each is run once (checked as always) from the
+// nearest kept state below it. Speed only: an input from a kept state meets exactly the
+// steps, frames and checks it would from t = 0.
+class CruiseStates {
+ public:
+  std::unique_ptr<Harness> at(std::uint32_t steps) {
+    if (kept_.empty()) kept_.emplace(0U, std::make_unique<Harness>());
+    auto below = std::prev(kept_.upper_bound(steps));
+    if (below->first == steps) return std::make_unique<Harness>(*below->second);
+    auto harness = std::make_unique<Harness>(*below->second);
+    harness->cruise(steps);
+    // Bounded memory (a Harness is a few KiB); the configured TCU stays.
+    if (kept_.size() >= kMaxKept) kept_.erase(std::next(kept_.begin()), kept_.end());
+    kept_.emplace(steps, std::make_unique<Harness>(*harness));
+    return harness;
+  }
+
+ private:
+  static constexpr std::size_t kMaxKept = 1024;
+  std::map<std::uint32_t, std::unique_ptr<Harness>> kept_;
+};
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static CruiseStates cruise_states;
   Input in(data, size);
-  Harness harness;
-  harness.run(in);
+  const std::unique_ptr<Harness> harness = cruise_states.at(in.leading_run_steps());
+  harness->run(in);
+  ++step_stats().inputs;
   static const bool kTrace = std::getenv("FLYSHIFT_FUZZ_TRACE") != nullptr;
-  if (kTrace) harness.trace();
+  if (kTrace) harness->trace();
   return 0;
 }
