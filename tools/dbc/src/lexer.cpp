@@ -21,6 +21,10 @@ class Lexer {
 
   LexResult run() {
     LexResult result;
+    // Real files run 3.5 to 6 bytes a token: one allocation instead of a dozen doublings,
+    // each moving every token (with its string) to fresh memory; under ASan that was a
+    // quarter of the fuzz target's time on an 8 KiB file.
+    result.tokens.reserve(text_.size() / 3 + 1);
     bool line_has_token = false;
     while (position_ < text_.size()) {
       const char c = text_[position_];
