@@ -490,13 +490,37 @@ void ShiftSequencer<Scalar>::step_abort(const SequencerInputs<Scalar>& in,
   }
   shift_time_s_ = Scalar{};
   request_nm_ = in.T_driver_nm;
-  if (in.engaged_gear != 0) {
+  // A shift cut short only because its feedback was missing for a moment (a late message,
+  // a stalled bus) goes on once the feedback is back, where the car still wants it: going
+  // back to the origin gear would cost a second engagement, and the scheduler would ask for
+  // the same shift again min_time_between_shifts_s later, the engine above its shift point
+  // all that time (an up shift then came seconds late).
+  const bool feedback_was_lost = out_.last_abort == AbortCause::feedback_lost;
+  if (in.engaged_gear == 0) {
+    // In neutral: the shift's own gear unless that gear is what failed or the engine could
+    // not run in it at this road speed; else the origin gear.
+    const bool to_gear_usable =
+        out_.last_abort != AbortCause::gear_engage_timeout && engine_speed_fits(in, out_.to_gear);
+    if (!to_gear_usable) out_.to_gear = out_.from_gear;
+    enter(ShiftPhase::gear_engage);
+  } else if (feedback_was_lost && in.allow_shift && in.engaged_gear == out_.from_gear &&
+             out_.to_gear != out_.from_gear && in.target_gear == out_.to_gear) {
+    // Still in the origin gear, the clutch open, the scheduler still asking for the shift:
+    // the release phase again (it finds the clutch open and goes on to neutral).
+    handshake_.rearm();
+    enter(ShiftPhase::clutch_release);
+  } else {
     out_.to_gear = in.engaged_gear;
     begin_engagement(in, observer);
-  } else {
-    enter(ShiftPhase::gear_engage);
-    out_.to_gear = out_.from_gear;
   }
+}
+
+template <typename Scalar>
+bool ShiftSequencer<Scalar>::engine_speed_fits(const SequencerInputs<Scalar>& in, int gear) const {
+  if (gear < 1 || gear > kGearCount) return false;
+  const Scalar engine_rpm = c_.gear_ratios[static_cast<std::size_t>(gear - 1)] * in.w_l_rad_s /
+                            from_double<Scalar>(kRadSPerRpm);
+  return !(engine_rpm < c_.lugging_rpm) && !(c_.max_engine_rpm < engine_rpm);
 }
 
 template <typename Scalar>

@@ -9,7 +9,8 @@
 //     for a tolerated fault, Normal throughout), with its TCU_Faults flag;
 //   - what it sends from then on: no engine request in LimpHome and SafeState; in SafeState
 //     the clutch commanded open, the gear held and TcuReady 0;
-//   - the mode and the car's true gear at the end.
+//   - the mode and the car's true gear at the end (for a short fault, also by when the shift
+//     must be over).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -55,7 +56,8 @@ struct FaultRow {
   OperatingMode final_mode = OperatingMode::normal;
   int final_gear = -1;  // the plant's true gear at the end (-1: not judged)
   double t_end_s = 3.5;
-  bool clutch_only = false;  // no engine intervention after the fault (ECU faults)
+  bool clutch_only = false;    // no engine intervention after the fault (ECU faults)
+  double in_drive_by_s = 0.0;  // > 0: the shift over by then (Drive, the box in final_gear)
 };
 
 void PrintTo(const FaultRow& row, std::ostream* os) {
@@ -200,6 +202,7 @@ TEST_P(FaultMatrix, ReactsAsTheReadmeSays) {
   }
 
   std::int64_t reached_ns = -1;
+  std::int64_t in_drive_ns = -1;  // after the fault: Drive in final_gear from then
   int worst_after = -1;
   bool flag_seen = row.flag == nullptr;
   std::vector<std::string> problems;
@@ -235,6 +238,11 @@ TEST_P(FaultMatrix, ReactsAsTheReadmeSays) {
       }
     }
     const firmware::TcuDiagnostics<double>& d = view.diagnostics;
+    if (row.in_drive_by_s > 0.0 && in_drive_ns < 0 &&
+        d.sequencer.phase == firmware::ShiftPhase::drive &&
+        view.output.truth.mechanical_gear == row.final_gear && view.now_ns > start_ns) {
+      in_drive_ns = view.now_ns;
+    }
     const int phase = static_cast<int>(d.sequencer.phase);
     if (phase != last_phase || d.mode != last_mode) {
       phases << " " << static_cast<double>(view.now_ns) * 1e-9 << "s:" << phase << "/"
@@ -306,6 +314,16 @@ TEST_P(FaultMatrix, ReactsAsTheReadmeSays) {
       << timeline;
   if (row.final_gear >= 0) {
     EXPECT_EQ(r.summary.final_gear, row.final_gear) << timeline;
+  }
+  if (row.in_drive_by_s > 0.0) {
+    const double in_drive_s = static_cast<double>(in_drive_ns) * 1e-9;
+    EXPECT_TRUE(in_drive_ns >= 0 && in_drive_s <= row.in_drive_by_s)
+        << "the shift not over by " << row.in_drive_by_s << " s (Drive in gear " << row.final_gear
+        << (in_drive_ns >= 0 ? " from " + std::to_string(in_drive_s) + " s" : " never") << ")\n"
+        << timeline;
+    if (in_drive_ns >= 0) {
+      std::printf("[ %s ] in Drive, gear %d, from %.3f s\n", row.name, row.final_gear, in_drive_s);
+    }
   }
   if (row.injection == Injection::babbler) {
     EXPECT_GT(r.final_diagnostics.foreign_frames, 8000U) << "the babble reached the TCU";
@@ -407,6 +425,19 @@ const FaultRow kRows[] = {
      .deadline_ms = timeout_ms(5), .flag = &FaultReport::ecu_comms, .final_mode = kLimp},
     {.name = "ecu_data_bad_crc", .apply = bad_crc<can::ECU_EngineData::kFrameId>, .mode = kLimp,
      .deadline_ms = timeout_ms(5), .flag = &FaultReport::ecu_comms, .final_mode = kLimp},
+    // A short loss mid-shift (a late ECU after a stalled bus): LimpHome while stale, the shift
+    // aborted, and once the frames are back it goes on into II - from the release, from
+    // neutral, from the engagement - and is over by 3.2 s (3.03 s without the fault). Going
+    // back to I would have repeated the shift only after min_time_between_shifts_s.
+    {.name = "ecu_data_lost_30ms_in_release", .start_s = 1.05, .end_s = 1.08,
+     .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.2},
+    {.name = "ecu_data_lost_30ms_in_neutral", .start_s = 1.2, .end_s = 1.23,
+     .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.2},
+    {.name = "ecu_data_lost_30ms_in_engagement", .end_s = 1.53,
+     .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.2},
     // --- Clutch actuator ------------------------------------------------------------------
     {.name = "clutch_status_lost", .apply = drop<can::CLU_ClutchStatus::kFrameId>, .mode = kLimp,
      .deadline_ms = timeout_ms(5), .flag = &FaultReport::clutch_comms, .final_mode = kLimp},

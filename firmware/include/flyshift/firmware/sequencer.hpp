@@ -17,9 +17,12 @@
 // s' = a + b T_cl is linear in T_cl, so T_cl = (s'_wanted - a) / b.
 //
 // Abort: the clutch opens, the engine request is dropped, the gear is held; once the clutch
-// is open the sequencer recovers by closing the clutch on whatever gear is engaged (or by
-// engaging the origin gear from neutral). A second abort in the same shift, or an abort
-// without usable feedback, latches the safe state: clutch open, gear held, no request.
+// is open the sequencer recovers by closing the clutch on whatever gear is engaged (from
+// neutral: by engaging the shift's target gear, or the origin gear when the target is what
+// failed or does not suit the road speed). A shift aborted only for feedback that came back
+// goes on from the origin gear when the scheduler still wants it. A second abort in the same
+// shift, or an abort without usable feedback, latches the safe state: clutch open, gear held,
+// no request.
 #pragma once
 
 #include <cstdint>
@@ -124,6 +127,8 @@ class ShiftSequencer {
   void step_abort(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
   void begin_engagement(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
   [[nodiscard]] Scalar slip_of(const SequencerInputs<Scalar>& in, int gear) const;
+  // The engine would run between lugging_rpm and max_engine_rpm in `gear` at this speed.
+  [[nodiscard]] bool engine_speed_fits(const SequencerInputs<Scalar>& in, int gear) const;
   [[nodiscard]] Scalar ramp(Scalar value, Scalar target, Scalar rate_per_s) const {
     return step_towards(value, target, rate_per_s * c_.step_s);
   }
