@@ -271,7 +271,9 @@ TEST(RealTime, UpShiftFiguresWithinToleranceOfSil) {
   // Nor is a run in which the transport lost messages: the TCU saw a message time out (its
   // LimpHome, as the fault matrix shows for a lost message), which SIL's run did not have,
   // so the two runs no longer had the same inputs. Under UML a stall of a few tens of ms
-  // does that; the notes of issue 5 track the runs where it also moved a shift by seconds.
+  // does that; mid-shift it aborts the shift, which goes on once the frames are back, up to
+  // 70 ms later than it would have ended (the fault matrix's ecu_data_lost_30ms_* rows) -
+  // beyond this test's 50 ms, so the run is not judged.
   const std::size_t modes = plant.text.find("TCU modes");
   const std::size_t modes_end = plant.text.find('\n', modes);
   if (modes != std::string::npos &&
