@@ -12,6 +12,10 @@ option(FLYSHIFT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 # The libFuzzer configuration (clang; tests/fuzz builds it as an ExternalProject of the dev
 # build): every target gets -fsanitize=fuzzer-no-link, tests/fuzz adds the fuzz programs.
 option(FLYSHIFT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+# The fuzz smoke tests (label fuzz) and the clang build they run: in the dev build, which
+# `tools/flyshift test` and `tools/flyshift fuzz` use; the release preset (benchmarks, the
+# demo) leaves them out, so the demo's first build does not compile the tree a third time.
+option(FLYSHIFT_FUZZ_SMOKE "Build the fuzz programs (clang) and their smoke tests" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FlyshiftFlags)
