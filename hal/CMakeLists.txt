@@ -3,7 +3,8 @@
 #                        MemoryBus. Header-only, checked under the firmware flags; no Linux header.
 #   flyshift::hal_linux  Linux backends: SocketCanBus and HostClock (CLOCK_MONOTONIC).
 #   flyshift::hal_log    CAN logs (host side): candump reader and writer, Vector ASC reader and
-#                        writer, gzip and file byte sources, the format-detecting CanLogReader.
+#                        writer, gzip and file byte sources, the format-detecting CanLogReader;
+#                        the tools' output files (AtomicFile: a temporary renamed into place).
 
 # Header-only on purpose: a static library built with -fno-rtti cannot hold polymorphic
 # classes (CanBus, MemoryBusNode) that RTTI host code derives from or instantiates (the
@@ -33,6 +34,7 @@ add_library(flyshift_hal_log STATIC
   src/line_reader.cpp
   src/candump_log.cpp
   src/asc_log.cpp
-  src/can_log_reader.cpp)
+  src/can_log_reader.cpp
+  src/atomic_file.cpp)
 target_link_libraries(flyshift_hal_log PUBLIC flyshift::hal PRIVATE ZLIB::ZLIB flyshift::warnings)
 add_library(flyshift::hal_log ALIAS flyshift_hal_log)

@@ -5,12 +5,12 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <memory>
 #include <sstream>
 
 #include "flyshift/firmware/calibration_values.hpp"
 #include "flyshift/firmware/tcu.hpp"
+#include "flyshift/hal/atomic_file.hpp"
 #include "flyshift/pil/pil_vector.hpp"
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
@@ -264,24 +264,10 @@ bool read_file(const std::string& path, std::vector<std::uint8_t>& bytes, std::s
 }
 
 bool write_file(const std::string& path, std::span<const std::uint8_t> bytes, std::string& error) {
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      error = temporary + ": writing failed";
-      std::remove(temporary.c_str());
-      return false;
-    }
-  }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    error = path + ": cannot rename " + temporary + " to it: " + std::strerror(errno);
-    std::remove(temporary.c_str());
-    return false;
-  }
-  return true;
+  hal::AtomicFile out;
+  if (!out.open(path, error)) return false;
+  out.write({reinterpret_cast<const char*>(bytes.data()), bytes.size()});
+  return out.commit(error);
 }
 
 }  // namespace flyshift::pil

@@ -9,7 +9,6 @@ endif()
 find_package(CLI11 REQUIRED)
 
 add_library(flyshift_replay STATIC
-  src/atomic_file.cpp
   src/frame_comparison.cpp
   src/live_player.cpp
   src/progress_bar.cpp

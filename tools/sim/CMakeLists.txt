@@ -19,7 +19,7 @@ add_library(flyshift_sim_core
 add_library(flyshift::sim_core ALIAS flyshift_sim_core)
 target_include_directories(flyshift_sim_core PUBLIC include)
 target_link_libraries(flyshift_sim_core PUBLIC flyshift::model flyshift::scenario flyshift::firmware
-                                                flyshift::plant_can flyshift::hal
+                                                flyshift::plant_can flyshift::hal flyshift::hal_log
                                                 flyshift::sim_output_invariants
                                          PRIVATE flyshift::warnings)
 

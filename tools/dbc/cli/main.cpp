@@ -18,6 +18,7 @@
 #include "flyshift/dbc/frame_decoder.hpp"
 #include "flyshift/dbc/lint.hpp"
 #include "flyshift/dbc/parser.hpp"
+#include "flyshift/hal/atomic_file.hpp"
 #include "flyshift/hal/candump_log.hpp"
 
 namespace {
@@ -298,25 +299,21 @@ int run_generate(const std::string& file, const std::string& out_path,
     std::cerr << file << ": error: cannot generate code; no header written\n";
     return kExitFindings;
   }
-  // Write beside the target and rename, so a failure never leaves a partial header.
+  // Written beside the target and renamed, so a failure never leaves a partial header.
   const std::filesystem::path target(out_path);
-  std::error_code error;
-  if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path(), error);
-  const std::filesystem::path temporary = target.string() + ".tmp";
-  {
-    std::ofstream output(temporary, std::ios::binary | std::ios::trunc);
-    output << header.text;
-    output.close();
-    if (!output) {
-      std::filesystem::remove(temporary, error);
-      std::cerr << out_path << ": error: cannot write\n";
-      return kExitUsage;
-    }
+  std::error_code directory_error;
+  if (target.has_parent_path()) {
+    std::filesystem::create_directories(target.parent_path(), directory_error);
   }
-  std::filesystem::rename(temporary, target, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    std::cerr << out_path << ": error: cannot rename into place: " << error.message() << '\n';
+  flyshift::hal::AtomicFile output;
+  std::string error;
+  if (!output.open(out_path, error)) {
+    std::cerr << "error: " << error << '\n';
+    return kExitUsage;
+  }
+  output.write(header.text);
+  if (!output.commit(error)) {
+    std::cerr << "error: " << error << '\n';
     return kExitUsage;
   }
   return kExitOk;

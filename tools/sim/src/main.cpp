@@ -4,14 +4,13 @@
 //   flyshift-sim closed-loop SCENARIO.toml [--out FILE.csv] [--strategy S] [--no-baseline]
 //                            [--candump FILE.log]
 #include <CLI/CLI.hpp>
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
 
+#include "flyshift/hal/atomic_file.hpp"
 #include "flyshift/hal/candump_log.hpp"
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
@@ -105,48 +104,22 @@ struct ClosedLoopOptions {
 class SilCandump {
  public:
   [[nodiscard]] bool open(const std::string& path, std::string& error) {
-    path_ = path;
-    temporary_path_ = path + ".tmp";
-    file_.open(temporary_path_, std::ios::binary | std::ios::trunc);
-    if (!file_) {
-      error = path + ": cannot create the candump log: " + std::strerror(errno);
-      return false;
-    }
-    return true;
+    return file_.open(path, error);
   }
   void write(std::int64_t now_ns, std::span<const flyshift::hal::CanFrame> frames) {
+    lines_.str({});
     for (flyshift::hal::CanFrame frame : frames) {
       frame.timestamp_ns = now_ns;
-      if (!writer_.write(frame, "vcan0")) failed_ = true;
+      static_cast<void>(writer_.write(frame, "vcan0"));  // a string stream does not fail
     }
+    file_.write(lines_.view());
   }
-  [[nodiscard]] bool commit(std::string& error) {
-    file_.close();
-    if (failed_ || !file_ || std::rename(temporary_path_.c_str(), path_.c_str()) != 0) {
-      error = path_ + ": writing the candump log failed";
-      std::remove(temporary_path_.c_str());
-      return false;
-    }
-    return true;
-  }
-  SilCandump() = default;
-  SilCandump(const SilCandump&) = delete;
-  SilCandump& operator=(const SilCandump&) = delete;
-  SilCandump(SilCandump&&) = delete;
-  SilCandump& operator=(SilCandump&&) = delete;
-  ~SilCandump() {
-    if (file_.is_open()) {
-      file_.close();
-      std::remove(temporary_path_.c_str());
-    }
-  }
+  [[nodiscard]] bool commit(std::string& error) { return file_.commit(error); }
 
  private:
-  std::string path_;
-  std::string temporary_path_;
-  std::ofstream file_;
-  flyshift::hal::CandumpWriter writer_{file_};
-  bool failed_ = false;
+  flyshift::hal::AtomicFile file_;  // discarded when not committed
+  std::ostringstream lines_;        // one step's lines
+  flyshift::hal::CandumpWriter writer_{lines_};
 };
 
 // The baseline run's trajectory goes beside the FAT one: up.csv -> up-baseline.csv.

@@ -1,9 +1,6 @@
 #include "flyshift/sim/trajectory_csv.hpp"
 
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
+#include <cstdio>
 
 #include "flyshift/model/units.hpp"
 
@@ -44,69 +41,53 @@ const char* TrajectoryCsv::header() {
          "gear_phase,E_clutch_j\n";
 }
 
-TrajectoryCsv::~TrajectoryCsv() {
-  discard();
-}
-
 bool TrajectoryCsv::open(const std::string& path, std::string& error,
                          const std::string& extra_columns) {
-  path_ = path;
-  temporary_path_ = path + ".tmp." + std::to_string(::getpid());
-  file_ = std::fopen(temporary_path_.c_str(), "wb");
-  if (file_ == nullptr) {
-    error = path + ": cannot create output: " + std::strerror(errno);
-    return false;
-  }
+  if (!file_.open(path, error)) return false;
   if (extra_columns.empty()) {
-    std::fputs(header(), file_);
+    file_.write(header());
   } else {
     std::string line = header();
     line.pop_back();  // the newline
     line += "," + extra_columns + "\n";
-    std::fputs(line.c_str(), file_);
+    file_.write(line);
   }
   return true;
 }
 
 void TrajectoryCsv::write(const model::PlantOutput& output, const model::PlantInputs& inputs,
                           const std::string& extra) {
-  if (file_ == nullptr) return;
+  if (!file_.is_open()) return;
   const model::PlantTruth& t = output.truth;
-  std::fprintf(
-      file_,
-      "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%d,%s,"
-      "%.6g%s%s\n",
-      t.t_s, t.speeds.w_e_rad_s, t.speeds.w_p_rad_s, t.speeds.w_l_rad_s, t.w_f_rad_s,
-      model::m_s_to_kmh(t.v_m_s), t.a_m_s2, t.mechanical_gear, clutch_state_name(t.clutch_state),
-      t.T_e_nm, t.T_cl_nm, t.T_l_nm, t.E_f_j, model::rad_s_to_rpm(t.speeds.w_e_rad_s), inputs.tvo,
-      t.clutch_capacity_nm, inputs.clutch_capacity_command_nm, inputs.gear_command,
-      gear_phase_name(t.gear_phase), t.energy.clutch_loss_j, extra.empty() ? "" : ",",
-      extra.c_str());
+  const auto format = [&](char* text, std::size_t size) {
+    return std::snprintf(
+        text, size,
+        "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%d,%s,"
+        "%.6g",
+        t.t_s, t.speeds.w_e_rad_s, t.speeds.w_p_rad_s, t.speeds.w_l_rad_s, t.w_f_rad_s,
+        model::m_s_to_kmh(t.v_m_s), t.a_m_s2, t.mechanical_gear, clutch_state_name(t.clutch_state),
+        t.T_e_nm, t.T_cl_nm, t.T_l_nm, t.E_f_j, model::rad_s_to_rpm(t.speeds.w_e_rad_s), inputs.tvo,
+        t.clutch_capacity_nm, inputs.clutch_capacity_command_nm, inputs.gear_command,
+        gear_phase_name(t.gear_phase), t.energy.clutch_loss_j);
+  };
+  // Twenty numbers fit 384 characters; a longer row (a huge value) is formatted again at
+  // its length rather than cut.
+  row_.resize(384);
+  int length = format(row_.data(), row_.size());
+  if (length < 0) return;
+  if (static_cast<std::size_t>(length) >= row_.size()) {
+    row_.resize(static_cast<std::size_t>(length) + 1);
+    length = format(row_.data(), row_.size());
+  }
+  row_.resize(static_cast<std::size_t>(length));
+  if (!extra.empty()) row_ += "," + extra;
+  row_ += '\n';
+  file_.write(row_);
 }
 
 bool TrajectoryCsv::commit(std::string& error) {
-  if (file_ == nullptr) return true;
-  const bool written = std::fflush(file_) == 0 && std::ferror(file_) == 0;
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  if (!written || !closed) {
-    error = path_ + ": write failed: " + std::strerror(errno);
-    std::remove(temporary_path_.c_str());
-    return false;
-  }
-  if (std::rename(temporary_path_.c_str(), path_.c_str()) != 0) {
-    error = path_ + ": cannot move output into place: " + std::strerror(errno);
-    std::remove(temporary_path_.c_str());
-    return false;
-  }
-  return true;
-}
-
-void TrajectoryCsv::discard() {
-  if (file_ == nullptr) return;
-  std::fclose(file_);
-  file_ = nullptr;
-  std::remove(temporary_path_.c_str());
+  if (!file_.is_open()) return true;
+  return file_.commit(error);
 }
 
 }  // namespace flyshift::sim

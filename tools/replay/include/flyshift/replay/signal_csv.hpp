@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "flyshift/dbc/database.hpp"
-#include "flyshift/replay/atomic_file.hpp"
+#include "flyshift/hal/atomic_file.hpp"
 #include "flyshift/replay/replayer.hpp"
 
 namespace flyshift::replay {
@@ -36,7 +36,7 @@ class SignalCsv {
   void take(const hal::CanFrame& frame, bool replayed, bool& changed);
 
   std::vector<Column> columns_;
-  AtomicFile file_;
+  hal::AtomicFile file_;
   std::string row_;
 };
 

@@ -2,22 +2,16 @@
 // when the run succeeds: a failed run leaves no partial file and destroys no earlier one.
 #pragma once
 
-#include <cstdio>
 #include <string>
 
+#include "flyshift/hal/atomic_file.hpp"
 #include "flyshift/model/plant.hpp"
 
 namespace flyshift::sim {
 
 class TrajectoryCsv {
  public:
-  TrajectoryCsv() = default;
-  TrajectoryCsv(const TrajectoryCsv&) = delete;
-  TrajectoryCsv& operator=(const TrajectoryCsv&) = delete;
-  TrajectoryCsv(TrajectoryCsv&&) = delete;
-  TrajectoryCsv& operator=(TrajectoryCsv&&) = delete;
-  ~TrajectoryCsv();  // discards an uncommitted file
-
+  // An uncommitted file is discarded when the TrajectoryCsv goes (hal::AtomicFile).
   // Opens the temporary file and writes the header; false (with `error`) on failure.
   // `extra_columns` (closed loop: the TCU's view) are appended to the header, and each
   // row's `extra` to its row; both without a leading comma.
@@ -25,16 +19,15 @@ class TrajectoryCsv {
                           const std::string& extra_columns = {});
   void write(const model::PlantOutput& output, const model::PlantInputs& inputs,
              const std::string& extra = {});
-  // Flushes and renames into place; false (with `error`) on failure.
+  // Flushes and renames into place; false (with `error`) on failure. Not opened: true.
   [[nodiscard]] bool commit(std::string& error);
-  void discard();
+  void discard() { file_.discard(); }
 
   static const char* header();
 
  private:
-  std::string path_;
-  std::string temporary_path_;
-  std::FILE* file_ = nullptr;
+  hal::AtomicFile file_;
+  std::string row_;
 };
 
 }  // namespace flyshift::sim
