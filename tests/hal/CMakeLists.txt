@@ -1,5 +1,6 @@
-# Unit tests of hal/: frame helpers, filters, bus-state decoding, clocks, MemoryBus and the
-# candump log reader/writer. No kernel CAN needed (the SocketCAN tests are in tests/vcan).
+# Unit tests of hal/: frame helpers, filters, bus-state decoding, clocks, MemoryBus, the
+# candump log reader/writer and the tools' output file (AtomicFile). No kernel CAN needed
+# (the SocketCAN tests are in tests/vcan).
 add_executable(flyshift-test-hal
   can_frame_test.cpp
   can_filter_test.cpp
@@ -9,7 +10,8 @@ add_executable(flyshift-test-hal
   candump_log_test.cpp
   asc_log_test.cpp
   byte_source_test.cpp
-  python_can_log_test.cpp)
+  python_can_log_test.cpp
+  atomic_file_test.cpp)
 target_link_libraries(flyshift-test-hal PRIVATE
   flyshift::hal flyshift::hal_log ZLIB::ZLIB flyshift::warnings GTest::gtest_main)
 if(TARGET flyshift::hal_linux)
