@@ -24,6 +24,9 @@
 //   Normal     otherwise.
 #pragma once
 
+#include <array>
+#include <bit>
+#include <cstddef>
 #include <cstdint>
 
 namespace flyshift::firmware {
@@ -98,6 +101,17 @@ struct MonitorOutputs {
   FaultReport faults{};
 };
 
+namespace detail {
+// The fault codes by severity, bit k of evaluate_safety's `present` word for entry k.
+inline constexpr std::array<std::uint16_t, 19> kFaultCodes = {
+    1538, 1537, 257,  513,  515,  769,  772,  771,  1026, 1028,
+    257,  258,  1537, 1025, 1027, 1028, 1281, 1281, 1539,
+};
+[[nodiscard]] constexpr std::uint32_t fault_bit(unsigned index, bool present) {
+  return static_cast<std::uint32_t>(present) << index;
+}
+}  // namespace detail
+
 [[nodiscard]] constexpr MonitorOutputs evaluate_safety(const MonitorInputs& in) {
   MonitorOutputs out{};
   FaultReport& f = out.faults;
@@ -112,27 +126,25 @@ struct MonitorOutputs {
   f.gear_actuator = in.gear_fault;
   f.shift_timeout = in.shift_aborted;
   f.observer = in.observer_fault;
-  // Codes by severity, the first present one reported (values from the DBC's table).
-  struct Entry {
-    bool present;
-    std::uint16_t code;
-  };
-  const Entry entries[] = {
-      {f.calibration, 1538},          {in.sequencer_safe_state, 1537},
-      {!in.engine_data_ok, 257},      {!in.clutch_status_ok, 513},
-      {in.clutch_fault, 515},         {!in.gear_status_ok, 769},
-      {in.gear_engage_timeout, 772},  {in.gear_fault && !in.gear_engage_timeout, 771},
-      {!in.output_speed_ok, 1026},    {!in.output_speed_plausible, 1028},
-      {!in.engine_status_ok, 257},    {in.ecu_e2e_errors, 258},
-      {in.shift_aborted, 1537},       {!in.primary_speed_ok, 1025},
-      {!in.flywheel_speed_ok, 1027},  {!in.speeds_plausible, 1028},
-      {!in.driver_controls_ok, 1281}, {!in.selector_plausible, 1281},
-      {in.observer_fault, 1539},
-  };
-  for (const Entry& entry : entries) {
-    if (!entry.present) continue;
-    if (f.count == 0) f.active_code = entry.code;
-    ++f.count;
+  // Codes by severity, the first present one reported (values from the DBC's table). The
+  // conditions are the bits of one word in that order: the count is its population count and
+  // the code the lowest set bit's. (A table of {present, code} entries built, hence cleared,
+  // every step cost a Cortex-M4F two memsets and a loop, some 300 instructions a step.)
+  const std::uint32_t present =
+      detail::fault_bit(0, f.calibration) | detail::fault_bit(1, in.sequencer_safe_state) |
+      detail::fault_bit(2, !in.engine_data_ok) | detail::fault_bit(3, !in.clutch_status_ok) |
+      detail::fault_bit(4, in.clutch_fault) | detail::fault_bit(5, !in.gear_status_ok) |
+      detail::fault_bit(6, in.gear_engage_timeout) |
+      detail::fault_bit(7, in.gear_fault && !in.gear_engage_timeout) |
+      detail::fault_bit(8, !in.output_speed_ok) | detail::fault_bit(9, !in.output_speed_plausible) |
+      detail::fault_bit(10, !in.engine_status_ok) | detail::fault_bit(11, in.ecu_e2e_errors) |
+      detail::fault_bit(12, in.shift_aborted) | detail::fault_bit(13, !in.primary_speed_ok) |
+      detail::fault_bit(14, !in.flywheel_speed_ok) | detail::fault_bit(15, !in.speeds_plausible) |
+      detail::fault_bit(16, !in.driver_controls_ok) |
+      detail::fault_bit(17, !in.selector_plausible) | detail::fault_bit(18, in.observer_fault);
+  if (present != 0U) {
+    f.active_code = detail::kFaultCodes[static_cast<std::size_t>(std::countr_zero(present))];
+    f.count = static_cast<std::uint8_t>(std::popcount(present));
   }
   if (!in.calibration_valid || in.sequencer_safe_state) {
     out.mode = OperatingMode::safe_state;
