@@ -214,8 +214,16 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
     supervisor.begin_step();
   for (const hal::CanFrame& frame : received)
     receive(frame, now_ns);
-  for (RxSupervisor& supervisor : rx_)
+  std::uint32_t ok_bits = 0;
+  bool all_received = true;
+  for (std::size_t k = 0; k < kRxMessageCount; ++k) {
+    RxSupervisor& supervisor = rx_[k];
     supervisor.end_step(now_ns);
+    if (supervisor.ok()) ok_bits |= 1U << k;
+    all_received = all_received && supervisor.received_once();
+  }
+  rx_ok_bits_ = ok_bits;
+  all_received_once_ = all_received;
   condition(now_ns);
   control();
   return transmit(now_ns, to_send);
@@ -258,7 +266,7 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
   in.clutch_capacity_nm = capacity_now_;
   in.gear = s.engaged_gear;
   in.speeds_fresh = rx(RxMessage::output_speed).fresh() && s.output_speed_valid &&
-                    rx(RxMessage::engine_data).ok() && s.engine_speed_valid;
+                    rx_ok(RxMessage::engine_data) && s.engine_speed_valid;
   if (in.speeds_fresh) {
     const std::int64_t dt_ns = have_output_sample_ ? now_ns - last_output_sample_ns_ : 0;
     in.dt_since_sample_s = seconds_from_ns<Scalar>(dt_ns);
@@ -286,29 +294,28 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
   speeds.w_f_measured_rad_s = s.w_f_measured_rad_s;
   speeds.w_f_kinematic_rad_s = observer_.estimates().w_f_rad_s;
   speeds.engaged_gear = s.engaged_gear;
-  speeds.engine_valid = rx(RxMessage::engine_data).ok() && s.engine_speed_valid;
-  speeds.primary_valid = rx(RxMessage::primary_speed).ok() && s.primary_speed_valid;
-  speeds.output_valid = rx(RxMessage::output_speed).ok() && s.output_speed_valid;
-  speeds.flywheel_valid = rx(RxMessage::flywheel_speed).ok() && s.flywheel_speed_valid;
+  speeds.engine_valid = rx_ok(RxMessage::engine_data) && s.engine_speed_valid;
+  speeds.primary_valid = rx_ok(RxMessage::primary_speed) && s.primary_speed_valid;
+  speeds.output_valid = rx_ok(RxMessage::output_speed) && s.output_speed_valid;
+  speeds.flywheel_valid = rx_ok(RxMessage::flywheel_speed) && s.flywheel_speed_valid;
   static_cast<void>(speed_plausibility_.update(speeds));
 }
 
 template <typename Scalar>
 void Tcu<Scalar>::control() {
   const VehicleSignals<Scalar>& s = signals_;
-  const auto ok = [this](RxMessage which) { return rx(which).ok(); };
   MonitorInputs monitor{};
   monitor.calibration_valid = calibration_valid_;
   monitor.sequencer_safe_state = sequencer_.outputs().safe_state;
   monitor.shift_aborted = sequencer_.outputs().last_abort != AbortCause::none;
-  bool all_received = true;
-  for (const RxSupervisor& supervisor : rx_)
-    all_received = all_received && supervisor.received_once();
-  monitor.all_received_once = all_received;
+  monitor.all_received_once = all_received_once_;
   // Bus-off: the controller neither sends nor receives; every message counts as lost at
   // once (not only after its timeout), until the controller reports its restart.
   const bool bus_off = bus_state_.state() == hal::BusState::kBusOff;
-  const auto usable = [&](RxMessage which) { return ok(which) && !bus_off; };
+  const std::uint32_t usable_bits = bus_off ? 0U : rx_ok_bits_;
+  const auto usable = [usable_bits](RxMessage which) {
+    return (usable_bits & (1U << static_cast<unsigned>(which))) != 0U;
+  };
   const SpeedPlausibilityVerdict& speeds = speed_plausibility_.verdict();
   monitor.engine_data_ok = usable(RxMessage::engine_data) && s.engine_speed_valid;
   monitor.engine_status_ok = usable(RxMessage::engine_status);
@@ -333,7 +340,7 @@ void Tcu<Scalar>::control() {
   monitor.gear_fault = s.gear_fault || gear_actuator_timeout_;
   monitor.gear_engage_timeout = gear_actuator_timeout_;
   const RxCounters& ecu = rx(RxMessage::engine_data).counters();
-  monitor.ecu_e2e_errors = ecu.bad_crc + ecu.wrong_sequence > 0U && !ok(RxMessage::engine_data);
+  monitor.ecu_e2e_errors = ecu.bad_crc + ecu.wrong_sequence > 0U && !rx_ok(RxMessage::engine_data);
   // The selector: an undefined value, or Park or Reverse at speed, is not obeyed; the last
   // plausible selector stays.
   const Scalar v_kmh = s.w_l_rad_s * calibration_.wheel_radius_m / calibration_.final_drive_ratio *
@@ -408,22 +415,33 @@ void Tcu<Scalar>::control() {
                             ? held_capacity
                             : sequencer_.outputs().clutch_capacity_nm;
   }
+  // The step's verdicts; the state the TCU keeps anyway is copied by diagnostics().
   diag_.mode = mode;
   diag_.faults = verdict.faults;
+  diag_.selector_plausible = monitor.selector_plausible;
+  diag_.scheduler_target = target;
+}
+
+template <typename Scalar>
+const TcuDiagnostics<Scalar>& Tcu<Scalar>::diagnostics() const {
+  // Before the first step (after configure) the diagnostics are the defaults configure set.
+  if (diag_.steps == 0) return diag_;
+  // Nothing below changes after control() in a step, so this is what a copy at the end of
+  // control() gave.
   diag_.bus_state = bus_state_.state();
   diag_.bus_off_events = static_cast<std::uint32_t>(bus_state_.bus_off_events());
-  diag_.speed_plausibility = speeds;
+  diag_.speed_plausibility = speed_plausibility_.verdict();
   diag_.clutch_tracking_fault = clutch_tracking_.faulty();
   diag_.gear_actuator_timeout = gear_actuator_timeout_;
-  diag_.selector_plausible = monitor.selector_plausible;
-  diag_.signals = s;
+  diag_.signals = signals_;
   diag_.estimates = observer_.estimates();
   diag_.sequencer = sequencer_.outputs();
-  diag_.scheduler_target = target;
+  diag_.clutch_position_target_pct = clutch_position_pct_;
   for (std::size_t k = 0; k < kRxMessageCount; ++k) {
     diag_.rx[k] = rx_[k].counters();
     diag_.rx_ok[k] = rx_[k].ok();
   }
+  return diag_;
 }
 
 template <typename Scalar>
@@ -471,7 +489,6 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
   const Scalar capacity = active ? finite_or_zero(limp_capacity_nm_) : Scalar{};
   clutch_position_pct_ = interpolate(calibration_.clutch_curve_capacity_nm,
                                      calibration_.clutch_curve_position_pct, capacity);
-  diag_.clutch_position_target_pct = clutch_position_pct_;
   std::size_t written = 0;
 
   if (due[static_cast<std::size_t>(TxMessage::clutch_command)]) {

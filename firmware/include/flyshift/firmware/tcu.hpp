@@ -97,7 +97,10 @@ class Tcu {
   [[nodiscard]] std::size_t step(std::int64_t now_ns, std::span<const hal::CanFrame> received,
                                  std::span<hal::CanFrame> to_send);
 
-  [[nodiscard]] const TcuDiagnostics<Scalar>& diagnostics() const { return diag_; }
+  // Assembled when asked: most of it is state the TCU keeps anyway, and copying it every step
+  // was an eighth of the step on a Cortex-M4F. The reference stays valid; the next step
+  // leaves it stale until diagnostics() is asked again.
+  [[nodiscard]] const TcuDiagnostics<Scalar>& diagnostics() const;
   [[nodiscard]] const Calibration<Scalar>& calibration() const { return calibration_; }
 
  private:
@@ -112,6 +115,10 @@ class Tcu {
   [[nodiscard]] bool emit(typename Message::template Physical<Scalar> physical, TxMessage which,
                           std::span<hal::CanFrame> to_send, std::size_t& written);
   [[nodiscard]] RxSupervisor& rx(RxMessage which) { return rx_[static_cast<std::size_t>(which)]; }
+  // Received and not timed out, as of this step's supervision (rx_ok_bits_).
+  [[nodiscard]] bool rx_ok(RxMessage which) const {
+    return (rx_ok_bits_ & (1U << static_cast<unsigned>(which))) != 0U;
+  }
 
   Calibration<Scalar> calibration_{};
   bool calibration_valid_ = false;
@@ -120,8 +127,14 @@ class Tcu {
   ShiftScheduler<Scalar> scheduler_{};
   ShiftSequencer<Scalar> sequencer_{};
   std::array<RxSupervisor, kRxMessageCount> rx_{};
+  // Bit k: rx_[k].ok() after this step's supervision; one word for the many questions the
+  // monitor and the conditioning ask (ok() was not inlined at -Os).
+  std::uint32_t rx_ok_bits_ = 0;
+  bool all_received_once_ = false;
   VehicleSignals<Scalar> signals_{};
-  TcuDiagnostics<Scalar> diag_{};
+  // The counters and the step's verdicts are kept here as they happen; the rest is filled in
+  // by diagnostics() (hence mutable).
+  mutable TcuDiagnostics<Scalar> diag_{};
   std::array<std::int64_t, kTxMessageCount> next_tx_ns_{};
   std::array<std::uint8_t, kTxMessageCount> tx_counter_{};
   std::int64_t period_ns_ = 0;  // calibration_.step_s, in ns (configure)
