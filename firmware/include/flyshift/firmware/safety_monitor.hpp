@@ -102,66 +102,110 @@ struct MonitorOutputs {
 };
 
 namespace detail {
-// The fault codes by severity, bit k of evaluate_safety's `present` word for entry k.
-inline constexpr std::array<std::uint16_t, 19> kFaultCodes = {
+// The conditions evaluate_safety judges, as bits of one word. Bits 0-18 are the fault
+// entries by severity (kFaultCodes[k] is entry k's code); the rest only decide the mode.
+enum FaultBit : unsigned {
+  kCalibrationInvalid = 0,
+  kSequencerSafeState,
+  kEngineDataLost,
+  kClutchStatusLost,
+  kClutchFault,
+  kGearStatusLost,
+  kGearEngageTimeout,
+  kGearFaultReported,  // a gear fault other than the engage timeout
+  kOutputSpeedLost,
+  kOutputSpeedImplausible,
+  kEngineStatusLost,
+  kEcuE2eErrors,
+  kShiftAborted,
+  kPrimarySpeedLost,
+  kFlywheelSpeedLost,
+  kSpeedsImplausible,
+  kDriverControlsLost,
+  kSelectorImplausible,
+  kObserverFault,
+  kFaultEntries,               // 19: the entries above are counted and coded
+  kGearFault = kFaultEntries,  // any gear fault (the mode's condition)
+  kEngineDegraded,
+  kNotAllReceived,
+};
+inline constexpr std::array<std::uint16_t, kFaultEntries> kFaultCodes = {
     1538, 1537, 257,  513,  515,  769,  772,  771,  1026, 1028,
     257,  258,  1537, 1025, 1027, 1028, 1281, 1281, 1539,
 };
-[[nodiscard]] constexpr std::uint32_t fault_bit(unsigned index, bool present) {
-  return static_cast<std::uint32_t>(present) << index;
+[[nodiscard]] constexpr std::uint32_t fault_bit(FaultBit bit, bool present) {
+  return static_cast<std::uint32_t>(present) << static_cast<unsigned>(bit);
+}
+template <typename... Bits>
+[[nodiscard]] constexpr std::uint32_t fault_mask(Bits... bits) {
+  return ((std::uint32_t{1} << static_cast<unsigned>(bits)) | ...);
 }
 }  // namespace detail
 
+// Every condition is one bit of a word and every verdict a mask test, so the evaluation is a
+// handful of instructions without branches or tables (it runs every step; a table of
+// {present, code} entries built and cleared each time cost a Cortex-M4F some 300
+// instructions).
 [[nodiscard]] constexpr MonitorOutputs evaluate_safety(const MonitorInputs& in) {
-  MonitorOutputs out{};
-  FaultReport& f = out.faults;
-  f.calibration = !in.calibration_valid;
-  f.ecu_comms = !in.engine_data_ok || !in.engine_status_ok;
-  f.clutch_comms = !in.clutch_status_ok;
-  f.gear_comms = !in.gear_status_ok;
-  f.speed_sensors = !in.output_speed_ok || !in.primary_speed_ok || !in.flywheel_speed_ok ||
-                    !in.speeds_plausible || !in.output_speed_plausible;
-  f.driver_comms = !in.driver_controls_ok || !in.selector_plausible;
-  f.clutch_actuator = in.clutch_fault;
-  f.gear_actuator = in.gear_fault;
-  f.shift_timeout = in.shift_aborted;
-  f.observer = in.observer_fault;
-  // Codes by severity, the first present one reported (values from the DBC's table). The
-  // conditions are the bits of one word in that order: the count is its population count and
-  // the code the lowest set bit's. (A table of {present, code} entries built, hence cleared,
-  // every step cost a Cortex-M4F two memsets and a loop, some 300 instructions a step.)
+  using namespace detail;  // the bit names, here only
   const std::uint32_t present =
-      detail::fault_bit(0, f.calibration) | detail::fault_bit(1, in.sequencer_safe_state) |
-      detail::fault_bit(2, !in.engine_data_ok) | detail::fault_bit(3, !in.clutch_status_ok) |
-      detail::fault_bit(4, in.clutch_fault) | detail::fault_bit(5, !in.gear_status_ok) |
-      detail::fault_bit(6, in.gear_engage_timeout) |
-      detail::fault_bit(7, in.gear_fault && !in.gear_engage_timeout) |
-      detail::fault_bit(8, !in.output_speed_ok) | detail::fault_bit(9, !in.output_speed_plausible) |
-      detail::fault_bit(10, !in.engine_status_ok) | detail::fault_bit(11, in.ecu_e2e_errors) |
-      detail::fault_bit(12, in.shift_aborted) | detail::fault_bit(13, !in.primary_speed_ok) |
-      detail::fault_bit(14, !in.flywheel_speed_ok) | detail::fault_bit(15, !in.speeds_plausible) |
-      detail::fault_bit(16, !in.driver_controls_ok) |
-      detail::fault_bit(17, !in.selector_plausible) | detail::fault_bit(18, in.observer_fault);
-  if (present != 0U) {
-    f.active_code = detail::kFaultCodes[static_cast<std::size_t>(std::countr_zero(present))];
-    f.count = static_cast<std::uint8_t>(std::popcount(present));
+      fault_bit(kCalibrationInvalid, !in.calibration_valid) |
+      fault_bit(kSequencerSafeState, in.sequencer_safe_state) |
+      fault_bit(kEngineDataLost, !in.engine_data_ok) |
+      fault_bit(kClutchStatusLost, !in.clutch_status_ok) |
+      fault_bit(kClutchFault, in.clutch_fault) | fault_bit(kGearStatusLost, !in.gear_status_ok) |
+      fault_bit(kGearEngageTimeout, in.gear_engage_timeout) |
+      fault_bit(kGearFaultReported, in.gear_fault && !in.gear_engage_timeout) |
+      fault_bit(kOutputSpeedLost, !in.output_speed_ok) |
+      fault_bit(kOutputSpeedImplausible, !in.output_speed_plausible) |
+      fault_bit(kEngineStatusLost, !in.engine_status_ok) |
+      fault_bit(kEcuE2eErrors, in.ecu_e2e_errors) | fault_bit(kShiftAborted, in.shift_aborted) |
+      fault_bit(kPrimarySpeedLost, !in.primary_speed_ok) |
+      fault_bit(kFlywheelSpeedLost, !in.flywheel_speed_ok) |
+      fault_bit(kSpeedsImplausible, !in.speeds_plausible) |
+      fault_bit(kDriverControlsLost, !in.driver_controls_ok) |
+      fault_bit(kSelectorImplausible, !in.selector_plausible) |
+      fault_bit(kObserverFault, in.observer_fault) | fault_bit(kGearFault, in.gear_fault) |
+      fault_bit(kEngineDegraded, in.engine_degraded) |
+      fault_bit(kNotAllReceived, !in.all_received_once);
+  const auto any = [present](std::uint32_t mask) { return (present & mask) != 0U; };
+  // The first present entry gives the code; all present entries count.
+  const std::uint32_t entries = present & ((std::uint32_t{1} << kFaultEntries) - 1U);
+  const std::uint16_t code =
+      entries != 0U ? kFaultCodes[static_cast<std::size_t>(std::countr_zero(entries))] : 0U;
+
+  OperatingMode mode = OperatingMode::normal;
+  if (any(fault_mask(kCalibrationInvalid, kSequencerSafeState))) {
+    mode = OperatingMode::safe_state;
+  } else if (any(fault_mask(kNotAllReceived))) {
+    mode = OperatingMode::init;
+  } else if (any(fault_mask(kEngineDataLost, kClutchStatusLost, kGearStatusLost, kOutputSpeedLost,
+                            kOutputSpeedImplausible, kClutchFault, kGearFault))) {
+    mode = OperatingMode::limp_home;
+  } else if (any(fault_mask(kEngineStatusLost, kEngineDegraded, kDriverControlsLost,
+                            kSelectorImplausible, kPrimarySpeedLost, kFlywheelSpeedLost,
+                            kSpeedsImplausible))) {
+    mode = OperatingMode::degraded;
   }
-  if (!in.calibration_valid || in.sequencer_safe_state) {
-    out.mode = OperatingMode::safe_state;
-  } else if (!in.all_received_once) {
-    out.mode = OperatingMode::init;
-  } else if (!in.engine_data_ok || !in.clutch_status_ok || !in.gear_status_ok ||
-             !in.output_speed_ok || !in.output_speed_plausible || in.clutch_fault ||
-             in.gear_fault) {
-    out.mode = OperatingMode::limp_home;
-  } else if (!in.engine_status_ok || in.engine_degraded || !in.driver_controls_ok ||
-             !in.selector_plausible || !in.primary_speed_ok || !in.flywheel_speed_ok ||
-             !in.speeds_plausible) {
-    out.mode = OperatingMode::degraded;
-  } else {
-    out.mode = OperatingMode::normal;
-  }
-  return out;
+  // Every member given: no clearing of the whole first.
+  return MonitorOutputs{
+      mode,
+      FaultReport{
+          .ecu_comms = any(fault_mask(kEngineDataLost, kEngineStatusLost)),
+          .clutch_comms = any(fault_mask(kClutchStatusLost)),
+          .gear_comms = any(fault_mask(kGearStatusLost)),
+          .speed_sensors = any(fault_mask(kOutputSpeedLost, kPrimarySpeedLost, kFlywheelSpeedLost,
+                                          kSpeedsImplausible, kOutputSpeedImplausible)),
+          .driver_comms = any(fault_mask(kDriverControlsLost, kSelectorImplausible)),
+          .clutch_actuator = any(fault_mask(kClutchFault)),
+          .gear_actuator = any(fault_mask(kGearFault)),
+          .shift_timeout = any(fault_mask(kShiftAborted)),
+          .calibration = any(fault_mask(kCalibrationInvalid)),
+          .observer = any(fault_mask(kObserverFault)),
+          .active_code = code,
+          .count = static_cast<std::uint8_t>(std::popcount(entries)),
+      },
+  };
 }
 
 }  // namespace flyshift::firmware
