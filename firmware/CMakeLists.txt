@@ -22,5 +22,15 @@ target_link_libraries(flyshift_firmware
   # The library itself is built as firmware; its users (host tools, tests) keep their flags.
   PRIVATE flyshift::firmware_flags flyshift::warnings)
 add_library(flyshift::firmware ALIAS flyshift_firmware)
+# Cross builds (the Cortex-M4F images are -Os) compile the TCU's step, tcu.cpp, at -O2: at -Os
+# GCC keeps the step's many small helpers (the RX supervisors' checks, the codecs' per-signal
+# encode and decode, the conditioning's lambdas) as out-of-line calls, which cost a third of
+# the step; at -O2 they are inlined and the image is even smaller (46.4 instead of 48.3 KiB
+# of flash; median 2872 -> 2071 instructions a step, flyshift-bench-pil). The rest of the
+# image stays -Os. Rounding is unchanged (-ffp-contract=off, no fast-math): PIL frames are
+# the same bit for bit.
+if(CMAKE_CROSSCOMPILING)
+  set_source_files_properties(src/tcu.cpp PROPERTIES COMPILE_OPTIONS -O2)
+endif()
 add_subdirectory(targets/linux)  # flyshift-tcu on SocketCAN (Linux builds only)
 add_subdirectory(targets/mps2-an386)  # Cortex-M4F images (cross builds); the PIL file format
