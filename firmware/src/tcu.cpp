@@ -458,10 +458,14 @@ bool Tcu<Scalar>::emit(typename Message::template Physical<Scalar> physical, TxM
     return false;
   }
   hal::CanFrame& frame = to_send[written];
-  frame = hal::CanFrame{};
-  frame.id = Message::kFrameId;
-  frame.length = static_cast<std::uint8_t>(Message::kLengthBytes);
+  // Every member is written but the data bytes beyond the payload, which are no part of the
+  // frame (CanFrame::same_content) and stay as the caller's buffer had them: clearing the
+  // whole frame first cost a Cortex-M4F a memset, some 140 instructions a frame. pack writes
+  // every payload byte.
   frame.timestamp_ns = last_now_ns_;
+  frame.id = Message::kFrameId;
+  frame.flags = 0;
+  frame.length = static_cast<std::uint8_t>(Message::kLengthBytes);
   // Saturation of an out-of-range value is the documented policy (codec_support.hpp).
   static_cast<void>(Message::pack(physical, frame.payload()));
   if constexpr (requires { Message::kE2eDataId; }) {

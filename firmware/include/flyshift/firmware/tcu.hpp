@@ -93,7 +93,8 @@ class Tcu {
   [[nodiscard]] CalibrationCheck configure(const Calibration<Scalar>& calibration);
 
   // One control step at `now_ns` (monotonic). `received`: the frames since the last step.
-  // Writes at most kMaxTxFramesPerStep frames to `to_send`; returns how many.
+  // Writes at most kMaxTxFramesPerStep frames to `to_send`; returns how many. Of each frame's
+  // data only the payload (`length` bytes) is written.
   [[nodiscard]] std::size_t step(std::int64_t now_ns, std::span<const hal::CanFrame> received,
                                  std::span<hal::CanFrame> to_send);
 
