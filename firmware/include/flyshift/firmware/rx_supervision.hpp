@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <span>
 
 #include "flyshift/hal/can_frame.hpp"
@@ -57,12 +58,12 @@ class RxSupervisor {
     reset(0);
   }
   constexpr void reset(std::int64_t now_ns) {
-    started_ns_ = now_ns;
     received_once_ = false;
     timed_out_ = false;
     fresh_ = false;
     last_ns_ = now_ns;
     last_frame_ns_ = 0;
+    deadline_ns_ = deadline_after(now_ns);
   }
 
   // Checks one frame of Message: length, CRC, alive counter, timestamp. `in_range`: every
@@ -79,6 +80,7 @@ class RxSupervisor {
       received_once_ = true;
       fresh_ = true;
       last_ns_ = now_ns;
+      deadline_ns_ = deadline_after(now_ns);
       if (frame.timestamp_ns != 0) last_frame_ns_ = frame.timestamp_ns;
       if (timed_out_) timed_out_ = false;
     }
@@ -88,8 +90,9 @@ class RxSupervisor {
   // Called once a step after the frames: updates the timeout; clears `fresh` first.
   constexpr void begin_step() { fresh_ = false; }
   constexpr void end_step(std::int64_t now_ns) {
-    const std::int64_t since = now_ns - (received_once_ ? last_ns_ : started_ns_);
-    const bool timed_out = timeout_ns_ < since;
+    // Timed out: more than the timeout since the last accepted frame (since the start
+    // before the first), i.e. past the deadline set then; one comparison a step.
+    const bool timed_out = now_ns > deadline_ns_;
     if (timed_out && !timed_out_) ++counters_.timeouts;
     timed_out_ = timed_out;
   }
@@ -133,6 +136,14 @@ class RxSupervisor {
     return RxVerdict::accepted;
   }
 
+  // The time beyond which a message last seen at `since_ns` has timed out; saturated, so
+  // that a time near the end of the clock never times out, as `now - since > timeout` gives.
+  [[nodiscard]] constexpr std::int64_t deadline_after(std::int64_t since_ns) const {
+    return since_ns > std::numeric_limits<std::int64_t>::max() - timeout_ns_
+               ? std::numeric_limits<std::int64_t>::max()
+               : since_ns + timeout_ns_;
+  }
+
   constexpr void count(RxVerdict verdict) {
     switch (verdict) {
       case RxVerdict::accepted:
@@ -166,9 +177,9 @@ class RxSupervisor {
   }
 
   std::int64_t timeout_ns_ = 0;
-  std::int64_t started_ns_ = 0;
   std::int64_t last_ns_ = 0;
   std::int64_t last_frame_ns_ = 0;  // timestamp of the last accepted frame (0: none known)
+  std::int64_t deadline_ns_ = 0;    // timed out after this (reset and each accepted frame)
   bool protected_ = true;
   bool received_once_ = false;
   bool timed_out_ = false;
