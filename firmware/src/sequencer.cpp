@@ -22,6 +22,7 @@ void ShiftSequencer<Scalar>::reset(int engaged_gear) {
   phase_time_s_ = Scalar{};
   shift_time_s_ = Scalar{};
   since_shift_s_ = c_.min_time_between_shifts_s;
+  feedback_lost_s_ = Scalar{};
   aborts_in_shift_ = 0;
   locked_ = false;
   request_nm_ = Scalar{};
@@ -73,6 +74,7 @@ void ShiftSequencer<Scalar>::start_shift(const SequencerInputs<Scalar>& in) {
   out_.shift_in_progress = true;
   out_.last_abort = AbortCause::none;
   shift_time_s_ = Scalar{};
+  feedback_lost_s_ = Scalar{};
   aborts_in_shift_ = 0;
   handshake_.rearm();
   request_nm_ = in.T_driver_nm;
@@ -84,6 +86,29 @@ void ShiftSequencer<Scalar>::abort_shift(AbortCause cause) {
   out_.last_abort = cause;
   ++aborts_in_shift_;
   enter(ShiftPhase::abort);
+}
+
+// Without feedback (LimpHome: a required message stale, an actuator fault) most phases abort:
+// the clutch opens and the gear is held. Two do better by going on:
+//  - torque_restore: the clutch has locked; ramping its capacity to the holding torque needs
+//    no feedback, and opening a locked clutch would cut the drive for a second engagement;
+//  - clutch_engage, for feedback_hold_s: the clutch command is held where it is (the slip
+//    keeps closing under it, or the clutch locks, as it would have), and the slip loop goes
+//    on when the feedback is back. A stall of a few tens of ms (a late ECU message) costs
+//    that much and not a release and a second engagement; past feedback_hold_s it aborts.
+// Neither sends an engine request meanwhile (LimpHome: none).
+template <typename Scalar>
+bool ShiftSequencer<Scalar>::rides_through_feedback_loss() const {
+  if (out_.phase == ShiftPhase::torque_restore) return true;
+  return out_.phase == ShiftPhase::clutch_engage && !(c_.feedback_hold_s < feedback_lost_s_);
+}
+
+template <typename Scalar>
+void ShiftSequencer<Scalar>::hold_engagement() {
+  // The capacity command stays as it was (out_.clutch_capacity_nm); the slip loop's integral
+  // is not fed with a slip that is not known.
+  out_.gear_request = GearRequest::hold;
+  out_.gear_target = out_.to_gear;
 }
 
 template <typename Scalar>
@@ -100,7 +125,8 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
   phase_time_s_ += c_.step_s;
   if (out_.shift_in_progress && out_.phase != ShiftPhase::abort) {
     shift_time_s_ += c_.step_s;
-    if (!in.feedback_ok) {
+    feedback_lost_s_ = in.feedback_ok ? Scalar{} : feedback_lost_s_ + c_.step_s;
+    if (!in.feedback_ok && !rides_through_feedback_loss()) {
       abort_shift(AbortCause::feedback_lost);
     } else if (c_.shift_timeout_s < shift_time_s_) {
       abort_shift(AbortCause::shift_timeout);
@@ -152,7 +178,11 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
       step_ratio_change(in, observer);
       break;
     case ShiftPhase::clutch_engage:
-      step_clutch_engage(in, observer);
+      if (in.feedback_ok) {
+        step_clutch_engage(in, observer);
+      } else {
+        hold_engagement();
+      }
       break;
     case ShiftPhase::torque_restore:
       step_torque_restore(in);
@@ -165,7 +195,7 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
     enter_safe_state();
     return out_;
   }
-  if (c_.strategy == ShiftStrategy::comfort) {
+  if (c_.strategy == ShiftStrategy::comfort && in.feedback_ok) {
     // Comfort limits the rate of the engine request too: from the driver's torque into the
     // intervention, between its set points, and back (the jerk an engine step would cause).
     const bool was = out_.engine.mode != InterventionMode::none;
@@ -457,7 +487,7 @@ void ShiftSequencer<Scalar>::step_torque_restore(const SequencerInputs<Scalar>& 
       min_of(phase_time_s_ / c_.torque_restore_time_s, from_double<Scalar>(1.0));
   const bool intervening = handshake_.state() == HandshakeState::active ||
                            handshake_.state() == HandshakeState::requested;
-  if (intervening && progress < from_double<Scalar>(1.0)) {
+  if (intervening && in.feedback_ok && progress < from_double<Scalar>(1.0)) {
     request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
     want_engine(InterventionMode::set, request_nm_);
   }

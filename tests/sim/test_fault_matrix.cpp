@@ -58,6 +58,10 @@ struct FaultRow {
   double t_end_s = 3.5;
   bool clutch_only = false;    // no engine intervention after the fault (ECU faults)
   double in_drive_by_s = 0.0;  // > 0: the shift over by then (Drive, the box in final_gear)
+  // The clutch command kept while the TCU is LimpHome after the fault: never Open, never below
+  // what it was as the mode was entered (a shift that rides through a short loss instead of
+  // aborting).
+  bool clutch_kept = false;
 };
 
 void PrintTo(const FaultRow& row, std::ostream* os) {
@@ -213,7 +217,20 @@ TEST_P(FaultMatrix, ReactsAsTheReadmeSays) {
   // After a reset: Hold until the car's state is known, then a first command that starts
   // from the clutch as it is (learned from its report), in the gear the box has.
   bool learned = false;
+  double kept_capacity_nm = -1.0;  // the clutch command as LimpHome began (clutch_kept rows)
   hooks.sink = [&](const StepView& view) {
+    if (row.clutch_kept && view.now_ns >= start_ns &&
+        view.diagnostics.mode == OperatingMode::limp_home) {
+      const SentView sent = decode(view.sent);
+      if (sent.has_clutch && kept_capacity_nm < 0.0) kept_capacity_nm = sent.clutch_capacity_nm;
+      if (sent.has_clutch && (sent.clutch_open || sent.clutch_capacity_nm < kept_capacity_nm) &&
+          problems.size() < 5) {
+        problems.push_back("the clutch command dropped to " +
+                           std::to_string(sent.clutch_capacity_nm) + " N m (from " +
+                           std::to_string(kept_capacity_nm) +
+                           ") at t=" + std::to_string(static_cast<double>(view.now_ns) * 1e-9));
+      }
+    }
     if (row.injection == Injection::reset && view.now_ns >= start_ns && !learned) {
       const SentView sent = decode(view.sent);
       const model::PlantTruth& truth = view.output.truth;
@@ -435,9 +452,21 @@ const FaultRow kRows[] = {
     {.name = "ecu_data_lost_30ms_in_neutral", .start_s = 1.2, .end_s = 1.23,
      .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
      .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.2},
-    {.name = "ecu_data_lost_30ms_in_engagement", .end_s = 1.53,
+    {.name = "ecu_data_lost_30ms_in_engagement", .start_s = 1.6, .end_s = 1.63,
      .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
-     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.2},
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,
+     .clutch_kept = true},
+    {.name = "ecu_data_lost_200ms_in_engagement", .start_s = 1.6, .end_s = 1.8,
+     .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.4},
+    {.name = "ecu_data_lost_30ms_in_torque_restore", .start_s = 2.85, .end_s = 2.88,
+     .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,
+     .clutch_kept = true},
+    {.name = "clutch_status_lost_30ms_in_engagement", .start_s = 1.6, .end_s = 1.63,
+     .apply = drop<can::CLU_ClutchStatus::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::clutch_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,
+     .clutch_kept = true},
     // --- Clutch actuator ------------------------------------------------------------------
     {.name = "clutch_status_lost", .apply = drop<can::CLU_ClutchStatus::kFrameId>, .mode = kLimp,
      .deadline_ms = timeout_ms(5), .flag = &FaultReport::clutch_comms, .final_mode = kLimp},

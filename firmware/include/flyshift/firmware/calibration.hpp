@@ -127,6 +127,10 @@ struct Calibration {
   Scalar clutch_engage_timeout_s = from_double<Scalar>(2.0);
   Scalar torque_restore_time_s = from_double<Scalar>(0.25);
   Scalar shift_timeout_s = from_double<Scalar>(4.0);
+  // The clutch engagement holds its command this long while the feedback is missing before
+  // it aborts (a stall of a few message cycles; the clutch meanwhile slips under a capacity
+  // the loop chose): 100 ms ~ 10 cycles of the 10-ms messages, 1-2 kJ in the clutch.
+  Scalar feedback_hold_s = from_double<Scalar>(0.1);
   Scalar torque_cut_time_s = from_double<Scalar>(0.15);      // baseline: torque ramp out
   Scalar engine_speed_gain_1_s = from_double<Scalar>(12.0);  // ratio-change speed loop
   Scalar slip_gain_1_s = from_double<Scalar>(12.0);          // slip tracking loop

@@ -71,6 +71,7 @@ inline constexpr auto kCalibrationParameters = std::to_array<P<Scalar>>({
   P<Scalar>{"clutch_engage_timeout_s", "s", 0.1, 10.0, "phase timeout: clutch engagement", &Calibration<Scalar>::clutch_engage_timeout_s},
   P<Scalar>{"torque_restore_time_s", "s", 0.01, 5.0, "torque ramp back in", &Calibration<Scalar>::torque_restore_time_s},
   P<Scalar>{"shift_timeout_s", "s", 0.5, 20.0, "overall shift timer", &Calibration<Scalar>::shift_timeout_s},
+  P<Scalar>{"feedback_hold_s", "s", 0.0, 0.5, "clutch engagement held without feedback before it aborts", &Calibration<Scalar>::feedback_hold_s},
   P<Scalar>{"torque_cut_time_s", "s", 0.01, 2.0, "baseline torque ramp out", &Calibration<Scalar>::torque_cut_time_s},
   P<Scalar>{"engine_speed_gain_1_s", "1/s", 0.5, 100.0, "ratio-change engine speed loop", &Calibration<Scalar>::engine_speed_gain_1_s},
   P<Scalar>{"slip_gain_1_s", "1/s", 0.5, 100.0, "clutch slip tracking loop", &Calibration<Scalar>::slip_gain_1_s},

@@ -119,6 +119,9 @@ class ShiftSequencer {
   void enter(ShiftPhase phase);
   void start_shift(const SequencerInputs<Scalar>& in);
   void abort_shift(AbortCause cause);
+  // A shift phase that goes on without feedback for now (see step()).
+  [[nodiscard]] bool rides_through_feedback_loss() const;
+  void hold_engagement();
   void step_drive(const SequencerInputs<Scalar>& in);
   void step_release(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
   void step_ratio_change(const SequencerInputs<Scalar>& in, const FatObserver<Scalar>& observer);
@@ -148,6 +151,7 @@ class ShiftSequencer {
   Scalar phase_time_s_{};
   Scalar shift_time_s_{};
   Scalar since_shift_s_{};
+  Scalar feedback_lost_s_{};  // how long the feedback has been missing in this shift
   int aborts_in_shift_ = 0;
   bool locked_ = false;  // Drive: the clutch is believed locked (launch logic otherwise)
   // Clutch engagement profile.
