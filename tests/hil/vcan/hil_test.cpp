@@ -241,47 +241,78 @@ Timing timing_of(const std::string& plant, const std::string& tcu) {
 // of 22.9 s). Gears and the number of shifts must be the same.
 //
 // A run without real time is no test of that: when the plant or the TCU lost more than
-// 0.5 % of its periods (a host too busy for UML), or the TCU saw a message time out, the
-// test is skipped, loudly.
+// 0.5 % of its periods (a host too busy for UML), or the transport lost messages in a way
+// that changes the shifts, the run is not judged. Under UML a stall of a few tens of ms makes
+// the TCU see a message time out (LimpHome), which SIL's run did not have. The TCU's own event
+// log tells (every step's mode, unlike the plant's 20-ms samples of TCU_Status, which miss a
+// LimpHome shorter than that), with the shift phase it began in. In Drive, in the clutch
+// engagement and in the torque restore the TCU rides through such a blip (clutch held, the
+// shift over as without it: the fault matrix's ecu_data_lost_30ms_in_engagement and
+// _in_torque_restore rows), so those runs are judged; one that began in another phase aborts
+// the shift, which then ends up to 40 ms late (the _in_release and _in_neutral rows), and a
+// SafeState or an abort is no real-time figure either. Such a run is repeated once; when the
+// second is disturbed too, the test is skipped, loudly.
+struct RealTimeRun {
+  Output plant;
+  Output tcu;
+  std::string disturbed;  // why the run is not judged (empty: judged)
+};
+
+RealTimeRun run_real_time(const std::string& scenario, double periods, const std::string& t_end) {
+  HilRun hil(scenario);
+  RealTimeRun r;
+  // --rt-priority 0: SCHED_FIFO on UML's single CPU would starve the plant whenever the TCU
+  // runs late. The event log: one line a mode change.
+  auto tcu = hil.start_tcu({"--rt-priority", "0"}, true);
+  r.plant = hil.plant({"--t-end", t_end, "--record", hil.path("hil.log")});
+  r.tcu = tcu->stop();
+  std::cout << r.plant.text << r.tcu.text;
+  const Timing timing = timing_of(r.plant.text, r.tcu.text);
+  const double plant_lost = static_cast<double>(timing.plant_skipped) / periods;
+  const double tcu_lost = timing.tcu_steps == 0 ? 1.0
+                                                : static_cast<double>(timing.tcu_skipped) /
+                                                      static_cast<double>(timing.tcu_steps);
+  std::ostringstream why;
+  if (plant_lost > 0.005 || tcu_lost > 0.005) {
+    why << "no real time: the plant integrated " << timing.plant_skipped << " of " << periods
+        << " periods without frames, the TCU skipped " << timing.tcu_skipped
+        << " periods; the host is too busy for real time under User-Mode Linux";
+  } else {
+    std::istringstream log(r.tcu.text);
+    for (std::string line; std::getline(log, line);) {
+      if (line.rfind("flyshift-tcu: t=", 0) != 0) continue;
+      const bool limp = line.find(": mode LimpHome") != std::string::npos;
+      const bool rides_through = line.find("phase Drive") != std::string::npos ||
+                                 line.find("phase ClutchEngage") != std::string::npos ||
+                                 line.find("phase TorqueRestore") != std::string::npos;
+      if ((limp && !rides_through) || line.find(": mode SafeState") != std::string::npos ||
+          line.find("phase Abort") != std::string::npos) {
+        why << "the transport lost messages mid-shift (" << line
+            << "); the figures cannot be compared with SIL's";
+        break;
+      }
+    }
+  }
+  r.disturbed = why.str();
+  return r;
+}
+
 TEST(RealTime, UpShiftFiguresWithinToleranceOfSil) {
   const bool one_cpu = std::thread::hardware_concurrency() == 1;
   const std::string scenario =
       one_cpu ? std::string(FLYSHIFT_HIL_DATA) + "/upshift_4ms.toml" : kUpshift;
   const double periods = one_cpu ? 6000.0 : 24000.0;
-  HilRun hil(scenario);
   const std::string t_end = "24";
   const Output sil = run({kSim, "closed-loop", scenario, "--no-baseline", "--t-end", t_end});
   ASSERT_EQ(sil.status, 0) << sil.text;
-  // --rt-priority 0: SCHED_FIFO on UML's single CPU would starve the plant whenever the TCU
-  // runs late.
-  auto tcu = hil.start_tcu({"--rt-priority", "0"});
-  const Output plant = hil.plant({"--t-end", t_end, "--record", hil.path("hil.log")});
-  const Output tcu_out = tcu->stop();
-  std::cout << plant.text << tcu_out.text;
-  const Timing timing = timing_of(plant.text, tcu_out.text);
-  const double plant_lost = static_cast<double>(timing.plant_skipped) / periods;
-  const double tcu_lost = timing.tcu_steps == 0 ? 1.0
-                                                : static_cast<double>(timing.tcu_skipped) /
-                                                      static_cast<double>(timing.tcu_steps);
-  if (plant_lost > 0.005 || tcu_lost > 0.005) {
-    GTEST_SKIP() << "no real time here: the plant integrated " << timing.plant_skipped << " of "
-                 << periods << " periods without frames, the TCU skipped " << timing.tcu_skipped
-                 << " periods; the host is too busy for real time under User-Mode Linux";
+  RealTimeRun attempt = run_real_time(scenario, periods, t_end);
+  if (!attempt.disturbed.empty()) {
+    std::cout << "== not judged, run again: " << attempt.disturbed << "\n";
+    attempt = run_real_time(scenario, periods, t_end);
   }
-  // Nor is a run in which the transport lost messages: the TCU saw a message time out (its
-  // LimpHome, as the fault matrix shows for a lost message), which SIL's run did not have,
-  // so the two runs no longer had the same inputs. Under UML a stall of a few tens of ms
-  // does that; mid-shift it aborts the shift, which goes on once the frames are back, up to
-  // 70 ms later than it would have ended (the fault matrix's ecu_data_lost_30ms_* rows) -
-  // beyond this test's 50 ms, so the run is not judged.
-  const std::size_t modes = plant.text.find("TCU modes");
-  const std::size_t modes_end = plant.text.find('\n', modes);
-  if (modes != std::string::npos &&
-      plant.text.substr(modes, modes_end - modes).find("LimpHome") != std::string::npos) {
-    GTEST_SKIP() << "the transport lost messages in real time (the TCU went LimpHome: "
-                 << plant.text.substr(modes, modes_end - modes)
-                 << "); the figures cannot be compared with SIL's";
-  }
+  if (!attempt.disturbed.empty())
+    GTEST_SKIP() << "twice not judged; the second: " << attempt.disturbed;
+  const Output& plant = attempt.plant;
   EXPECT_EQ(plant.status, 0) << plant.text;
   const ReportFigures s = report_figures(sil.text);
   const ReportFigures h = report_figures(plant.text);

@@ -101,6 +101,14 @@ TEST(Status, EventLogPrintsChangesOnly) {
   log.after_step(6'000'000'000, d, {});
   d.bus_state = flyshift::hal::BusState::kRestarted;  // the controller's state alone changed
   log.after_step(6'100'000'000, d, {});
+  d.bus_state = flyshift::hal::BusState::kErrorActive;
+  d.sequencer.shift_in_progress = true;  // a shift aborts, and the abort ends
+  d.sequencer.phase = firmware::ShiftPhase::abort;
+  d.sequencer.last_abort = firmware::AbortCause::feedback_lost;
+  log.after_step(6'200'000'000, d, {});
+  log.after_step(6'201'000'000, d, {});
+  d.sequencer.phase = firmware::ShiftPhase::gear_engage;
+  log.after_step(6'300'000'000, d, {});
   EXPECT_EQ(read_all(file),
             "flyshift-tcu: t=0.000 s: mode Init, gear 0, phase Drive, faults 0\n"
             "flyshift-tcu: t=0.002 s: mode Normal, gear 0, phase Drive, faults 0\n"
@@ -108,7 +116,11 @@ TEST(Status, EventLogPrintsChangesOnly) {
             "flyshift-tcu: t=1.000 s: mode Normal, gear 2, phase Drive, faults 1 (first: "
             "DriverControlsLost 1281)\n"
             "flyshift-tcu: t=1.100 s: mode Normal, gear 2, phase Drive, faults 1 (first: "
-            "DriverControlsLost 1281), bus restarted\n");
+            "DriverControlsLost 1281), bus restarted\n"
+            "flyshift-tcu: t=1.200 s: mode Normal, gear 2, phase Abort, faults 1 (first: "
+            "DriverControlsLost 1281), aborted: feedback_lost\n"
+            "flyshift-tcu: t=1.300 s: mode Normal, gear 2, phase GearEngage, faults 1 (first: "
+            "DriverControlsLost 1281)\n");
   std::fclose(file);
 }
 

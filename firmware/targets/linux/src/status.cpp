@@ -55,6 +55,26 @@ const char* fault_code_name(std::uint16_t code) {
   return "Unknown";
 }
 
+const char* abort_cause_name(firmware::AbortCause cause) {
+  switch (cause) {
+    case firmware::AbortCause::none:
+      return "none";
+    case firmware::AbortCause::release_timeout:
+      return "release_timeout";
+    case firmware::AbortCause::neutral_timeout:
+      return "neutral_timeout";
+    case firmware::AbortCause::gear_engage_timeout:
+      return "gear_engage_timeout";
+    case firmware::AbortCause::clutch_engage_timeout:
+      return "clutch_engage_timeout";
+    case firmware::AbortCause::shift_timeout:
+      return "shift_timeout";
+    case firmware::AbortCause::feedback_lost:
+      return "feedback_lost";
+  }
+  return "?";
+}
+
 void format_status(const firmware::TcuDiagnostics<double>& d, StatusText& text) {
   const int written =
       std::snprintf(text.data(), text.size(), "mode %s, gear %d, phase %s, faults %u",
@@ -70,20 +90,26 @@ void format_status(const firmware::TcuDiagnostics<double>& d, StatusText& text) 
     append(" (first: %s %u)", fault_code_name(d.faults.active_code),
            static_cast<unsigned>(d.faults.active_code));
   }
+  if (d.sequencer.phase == firmware::ShiftPhase::abort && d.sequencer.shift_in_progress) {
+    append(", aborted: %s", abort_cause_name(d.sequencer.last_abort));
+  }
   // The controller's state, when it is not the normal one (the bus-off behind a LimpHome).
   if (d.bus_state != hal::BusState::kErrorActive) append(", bus %s", hal::to_string(d.bus_state));
 }
 
 void EventLog::after_step(std::int64_t now_ns, const firmware::TcuDiagnostics<double>& d,
                           std::span<const hal::CanFrame> /*sent*/) {
+  const bool aborting = d.sequencer.phase == firmware::ShiftPhase::abort;
   const bool changed = first_ || d.mode != mode_ || d.faults.active_code != fault_code_ ||
-                       d.signals.engaged_gear != gear_ || d.bus_state != bus_state_;
+                       d.signals.engaged_gear != gear_ || d.bus_state != bus_state_ ||
+                       aborting != aborting_;
   if (first_) origin_ns_ = relative_time_ ? now_ns : 0;
   first_ = false;
   mode_ = d.mode;
   fault_code_ = d.faults.active_code;
   gear_ = d.signals.engaged_gear;
   bus_state_ = d.bus_state;
+  aborting_ = aborting;
   if (!changed || !enabled_) return;
   StatusText status{};
   format_status(d, status);
