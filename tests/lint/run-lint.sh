@@ -4,7 +4,7 @@
 # (tidy_part.py).
 # Fails on any finding.
 #   run-lint.sh format SOURCE_DIR BUILD_DIR
-#   run-lint.sh tidy SOURCE_DIR BUILD_DIR PART [--exclude PART...]
+#   run-lint.sh tidy SOURCE_DIR BUILD_DIR PART [--exclude PART...] [--cross-compiler CXX]
 set -uo pipefail
 mode=${1:-}
 src=${2:-}

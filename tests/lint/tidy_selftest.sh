@@ -37,10 +37,12 @@ database() {
   printf ']\n'
 }
 status=0
+options=()  # tidy_part.py's options after PART
 expect() {  # expect WHAT EXIT PATTERN...: tidy_part.py on tools/probe exits EXIT, prints each
   local what=$1 want=$2 out got=0 pattern missing=0
   shift 2
-  out=$(/usr/bin/python3 "$src/tests/lint/tidy_part.py" "$root" "$root/build" tools/probe 2>&1) || got=$?
+  out=$(/usr/bin/python3 "$src/tests/lint/tidy_part.py" "$root" "$root/build" tools/probe \
+    "${options[@]}" 2>&1) || got=$?
   for pattern in "$@"; do grep -qE "$pattern" <<<"$out" || missing=1; done
   if [[ $got -ne $want ]] || ((missing)); then
     echo "FAIL: $what: exit $got (want $want), output:"
@@ -74,4 +76,30 @@ expect "a finding when the units must be tidied one by one" 1 "tidied one by one
 rm "$root/tools/probe/rounding.cpp"
 database clean.cpp clash.cpp clash2.cpp >"$root/build/compile_commands.json"
 expect "a clean part" 0 "3 translation units under tools/probe tidy"
+
+# A cross build (the Cortex-M4F sub-build): clang-tidy needs the GCC cross compiler's target and
+# headers to parse its units at all (<array> is the cross libstdc++'s), then finds what it finds.
+cross=$(command -v arm-none-eabi-g++ || true)
+if [[ -n "$cross" ]]; then
+  cat >"$root/tools/probe/target.cpp" <<'CPP'
+#include <array>
+namespace probe {
+int rounded(std::array<double, 1> x) {
+  return static_cast<int>(x[0] + 0.5);
+}
+}  // namespace probe
+CPP
+  printf '[{"directory":"%s","file":"%s","command":"%s -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -std=c++20 -c %s -o target.o"}]\n' \
+    "$root/build" "$root/tools/probe/target.cpp" "$cross" "$root/tools/probe/target.cpp" \
+    >"$root/build/compile_commands.json"
+  options=(--cross-compiler "$cross")
+  expect "a finding in a cross-compiled unit" 1 "target.cpp:4:.*bugprone-incorrect-roundings"
+  options=()
+  expect "a cross-compiled unit without --cross-compiler: not parsed, reported" 1 \
+    "'array' file not found"
+  options=(--cross-compiler "$root/no-such-g++")
+  expect "a cross compiler that is not there" 2 "cross compiler .*no-such-g\+\+"
+else
+  echo "skipped: the cross cases (no arm-none-eabi-g++; tools/flyshift setup installs it)"
+fi
 exit $status
