@@ -92,15 +92,24 @@ void ShiftSequencer<Scalar>::abort_shift(AbortCause cause) {
 // the clutch opens and the gear is held. Two do better by going on:
 //  - torque_restore: the clutch has locked; ramping its capacity to the holding torque needs
 //    no feedback, and opening a locked clutch would cut the drive for a second engagement;
-//  - clutch_engage, for feedback_hold_s: the clutch command is held where it is (the slip
-//    keeps closing under it, or the clutch locks, as it would have), and the slip loop goes
-//    on when the feedback is back. A stall of a few tens of ms (a late ECU message) costs
-//    that much and not a release and a second engagement; past feedback_hold_s it aborts.
+//  - clutch_engage, for feedback_hold_s, when no engine intervention runs (max_power, the
+//    baseline): the clutch command is held where it is (the slip keeps closing under it, or
+//    the clutch locks, as it would have), and the slip loop goes on when the feedback is back.
+//    A stall of a few tens of ms (a late ECU message) costs that much and not a release and a
+//    second engagement (lockstep HIL, 30 ms in the 1 -> 2 engagement: the shift 1.80 s and
+//    5.95 m/s^3 peak jerk as without the loss; aborting, 2.09 s and 14.8 m/s^3). Past
+//    feedback_hold_s it aborts. With an intervention (min_slip and comfort hand the torque
+//    back over the engagement) the loss ends it, and the engine's step to the driver's torque
+//    under a held capacity locked the clutch with a lurch (comfort: 52.8 m/s^3 against 9.3
+//    when it aborts), so that engagement aborts at once.
 // Neither sends an engine request meanwhile (LimpHome: none).
 template <typename Scalar>
 bool ShiftSequencer<Scalar>::rides_through_feedback_loss() const {
   if (out_.phase == ShiftPhase::torque_restore) return true;
-  return out_.phase == ShiftPhase::clutch_engage && !(c_.feedback_hold_s < feedback_lost_s_);
+  const bool intervening = handshake_.state() == HandshakeState::active ||
+                           handshake_.state() == HandshakeState::requested;
+  return out_.phase == ShiftPhase::clutch_engage && !intervening &&
+         !(c_.feedback_hold_s < feedback_lost_s_);
 }
 
 template <typename Scalar>
