@@ -62,6 +62,7 @@ struct FaultRow {
   // what it was as the mode was entered (a shift that rides through a short loss instead of
   // aborting).
   bool clutch_kept = false;
+  firmware::ShiftStrategy strategy = firmware::ShiftStrategy::max_power;
 };
 
 void PrintTo(const FaultRow& row, std::ostream* os) {
@@ -152,6 +153,7 @@ TEST_P(FaultMatrix, ReactsAsTheReadmeSays) {
   auto built = build_calibration(s, configuration.value(), false);
   ASSERT_TRUE(built.ok());
   firmware::Calibration<double> calibration = built.value();
+  calibration.strategy = row.strategy;
   const auto start_ns = static_cast<std::int64_t>(std::llround(row.start_s * 1e9));
   const auto end_ns = static_cast<std::int64_t>(std::llround(row.end_s * 1e9));
   const bool ends = row.end_s > 0.0;
@@ -463,6 +465,13 @@ const FaultRow kRows[] = {
      .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
      .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,
      .clutch_kept = true},
+    // min_slip hands the engine torque back over the engagement: the loss ends that
+    // intervention, so the engagement aborts (no hold) and closes again; over at 4.04 s (3.69
+    // without the fault).
+    {.name = "ecu_data_lost_30ms_in_engagement_min_slip", .start_s = 2.9, .end_s = 2.93,
+     .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
+     .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .t_end_s = 5.0,
+     .in_drive_by_s = 4.2, .strategy = firmware::ShiftStrategy::min_slip},
     {.name = "clutch_status_lost_30ms_in_engagement", .start_s = 1.6, .end_s = 1.63,
      .apply = drop<can::CLU_ClutchStatus::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
      .flag = &FaultReport::clutch_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,
