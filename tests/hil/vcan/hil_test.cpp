@@ -249,9 +249,9 @@ Timing timing_of(const std::string& plant, const std::string& tcu) {
 // engagement and in the torque restore the TCU rides through such a blip (clutch held, the
 // shift over as without it: the fault matrix's ecu_data_lost_30ms_in_engagement and
 // _in_torque_restore rows), so those runs are judged; one that began in another phase aborts
-// the shift, which then ends up to 40 ms late (the _in_release and _in_neutral rows), and a
-// SafeState or an abort is no real-time figure either. Such a run is repeated once; when the
-// second is disturbed too, the test is skipped, loudly.
+// the shift, which then ends up to 40 ms late (the _in_release and _in_neutral rows), as does
+// one that outlasts the engagement's hold (the event log says "aborted: feedback_lost"). Such a
+// run is repeated once; when the second is disturbed too, the test is skipped, loudly.
 struct RealTimeRun {
   Output plant;
   Output tcu;
@@ -262,7 +262,7 @@ RealTimeRun run_real_time(const std::string& scenario, double periods, const std
   HilRun hil(scenario);
   RealTimeRun r;
   // --rt-priority 0: SCHED_FIFO on UML's single CPU would starve the plant whenever the TCU
-  // runs late. The event log: one line a mode change.
+  // runs late. The event log: a line a change of mode, first fault, gear or abort.
   auto tcu = hil.start_tcu({"--rt-priority", "0"}, true);
   r.plant = hil.plant({"--t-end", t_end, "--record", hil.path("hil.log")});
   r.tcu = tcu->stop();
@@ -285,8 +285,9 @@ RealTimeRun run_real_time(const std::string& scenario, double periods, const std
       const bool rides_through = line.find("phase Drive") != std::string::npos ||
                                  line.find("phase ClutchEngage") != std::string::npos ||
                                  line.find("phase TorqueRestore") != std::string::npos;
-      if ((limp && !rides_through) || line.find(": mode SafeState") != std::string::npos ||
-          line.find("phase Abort") != std::string::npos) {
+      // An abort for another cause (a phase timeout) or a SafeState is the TCU's own doing:
+      // judged (and failed).
+      if ((limp && !rides_through) || line.find("aborted: feedback_lost") != std::string::npos) {
         why << "the transport lost messages mid-shift (" << line
             << "); the figures cannot be compared with SIL's";
         break;

@@ -11,9 +11,11 @@
 //              controller bus-off; the clutch actuator faulty (reported, or stuck or slow:
 //              not tracking its commands); the gear actuator faulty (reported, or failing to
 //              leave or reach a gear in its phase timeout): no new shift; a running shift
-//              aborts (clutch opens, gear held); in Drive the present gear and clutch state
-//              are held; no engine request. With a gear actuator fault only the abort
-//              recovers (the clutch closes again on the gear the box has).
+//              aborts (clutch opens, gear held) but for a clutch engagement without an engine
+//              intervention, which holds its clutch command for feedback_hold_s, and a torque
+//              restore, which completes (ShiftSequencer::step); in Drive the present gear and
+//              clutch state are held; no engine request. With a gear actuator fault only the
+//              abort recovers (the clutch closes again on the gear the box has).
 //   Degraded   engine status (intervention acknowledgement) lost or the ECU reporting
 //              Degraded or worse: shifts continue clutch-only, no engine request. Driver
 //              controls lost: the last selector is kept, no shifts but protection; the
