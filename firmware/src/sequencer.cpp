@@ -106,9 +106,7 @@ void ShiftSequencer<Scalar>::abort_shift(AbortCause cause) {
 template <typename Scalar>
 bool ShiftSequencer<Scalar>::rides_through_feedback_loss() const {
   if (out_.phase == ShiftPhase::torque_restore) return true;
-  const bool intervening = handshake_.state() == HandshakeState::active ||
-                           handshake_.state() == HandshakeState::requested;
-  return out_.phase == ShiftPhase::clutch_engage && !intervening &&
+  return out_.phase == ShiftPhase::clutch_engage && !intervening() &&
          !(c_.feedback_hold_s < feedback_lost_s_);
 }
 
@@ -441,8 +439,7 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
       from_double<Scalar>(0.25) * c_.slip_gain_1_s * c_.slip_gain_1_s * slip_error_integral_;
   // The engine: the speed-control strategies hand the torque back to the driver over the
   // engagement; max_power never took it.
-  if (handshake_.state() == HandshakeState::active ||
-      handshake_.state() == HandshakeState::requested) {
+  if (intervening()) {
     request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
     want_engine(InterventionMode::set, request_nm_);
   }
@@ -494,9 +491,7 @@ void ShiftSequencer<Scalar>::step_torque_restore(const SequencerInputs<Scalar>& 
   set_capacity(ramp(out_.clutch_capacity_nm, c_.clutch_hold_capacity_nm, rate));
   const Scalar progress =
       min_of(phase_time_s_ / c_.torque_restore_time_s, from_double<Scalar>(1.0));
-  const bool intervening = handshake_.state() == HandshakeState::active ||
-                           handshake_.state() == HandshakeState::requested;
-  if (intervening && in.feedback_ok && progress < from_double<Scalar>(1.0)) {
+  if (intervening() && in.feedback_ok && progress < from_double<Scalar>(1.0)) {
     request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
     want_engine(InterventionMode::set, request_nm_);
   }

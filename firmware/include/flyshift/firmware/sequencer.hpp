@@ -135,6 +135,11 @@ class ShiftSequencer {
   [[nodiscard]] Scalar ramp(Scalar value, Scalar target, Scalar rate_per_s) const {
     return step_towards(value, target, rate_per_s * c_.step_s);
   }
+  // An engine intervention is asked for or running (the handshake's request is on the bus).
+  [[nodiscard]] bool intervening() const {
+    return handshake_.state() == HandshakeState::active ||
+           handshake_.state() == HandshakeState::requested;
+  }
   [[nodiscard]] bool uses_speed_control() const { return c_.strategy != ShiftStrategy::max_power; }
   [[nodiscard]] bool clutch_reported_open(const SequencerInputs<Scalar>& in) const {
     return in.clutch_capacity_nm < c_.clutch_open_threshold_nm;
