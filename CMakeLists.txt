@@ -16,6 +16,8 @@ option(FLYSHIFT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OF
 # `tools/flyshift test` and `tools/flyshift fuzz` use; the release preset (benchmarks, the
 # demo) leaves them out, so the demo's first build does not compile the tree a third time.
 option(FLYSHIFT_FUZZ_SMOKE "Build the fuzz programs (clang) and their smoke tests" ON)
+# gcc's --coverage on every project target (the coverage preset, `tools/flyshift coverage`).
+option(FLYSHIFT_COVERAGE "Instrument project code for gcov (--coverage)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FlyshiftFlags)
@@ -42,4 +44,5 @@ if(FLYSHIFT_FUZZ)
 elseif(FLYSHIFT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  include(FlyshiftFirmwareUnitTests)
 endif()

@@ -26,3 +26,14 @@ endif()
 if(FLYSHIFT_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
+
+# gcov instrumentation (the coverage preset): every project target, the firmware library
+# (under flyshift::firmware_flags: --coverage needs neither exceptions nor RTTI) and the tests
+# alike, so that the firmware's headers count where the tests instantiate them too.
+if(FLYSHIFT_COVERAGE)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    message(FATAL_ERROR "FLYSHIFT_COVERAGE needs GCC (gcov and gcovr), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(--coverage)
+  add_link_options(--coverage)
+endif()

@@ -1,0 +1,26 @@
+# flyshift-firmware-unit-tests: every program under tests/firmware (the tests labelled
+# `firmware`) as one target, found from the directory's targets, so that a new test program
+# there is part of it without a change here. `tools/flyshift coverage` builds only this.
+function(flyshift_executables_under directory result)
+  get_property(targets DIRECTORY ${directory} PROPERTY BUILDSYSTEM_TARGETS)
+  set(found)
+  foreach(target IN LISTS targets)
+    get_target_property(type ${target} TYPE)
+    if(type STREQUAL "EXECUTABLE")
+      list(APPEND found ${target})
+    endif()
+  endforeach()
+  get_property(subdirectories DIRECTORY ${directory} PROPERTY SUBDIRECTORIES)
+  foreach(subdirectory IN LISTS subdirectories)
+    flyshift_executables_under(${subdirectory} more)
+    list(APPEND found ${more})
+  endforeach()
+  set(${result} ${found} PARENT_SCOPE)
+endfunction()
+
+flyshift_executables_under(${PROJECT_SOURCE_DIR}/tests/firmware flyshift_firmware_test_programs)
+if(NOT flyshift_firmware_test_programs)
+  message(FATAL_ERROR "tests/firmware defines no test program")
+endif()
+add_custom_target(flyshift-firmware-unit-tests)
+add_dependencies(flyshift-firmware-unit-tests ${flyshift_firmware_test_programs})
