@@ -24,3 +24,12 @@ set_property(DIRECTORY PROPERTY LABELS unit firmware)
 add_executable(flyshift-test-firmware test_calibration.cpp test_rx_supervision.cpp)
 target_link_libraries(flyshift-test-firmware PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
 gtest_discover_tests(flyshift-test-firmware TEST_PREFIX "firmware.")
+# The numeric helpers, the shift sequencer (against a stub driveline model) and the engine
+# handshake, each unit on its own.
+target_sources(flyshift-test-firmware PRIVATE test_numeric.cpp test_sequencer.cpp test_engine_handshake.cpp)
+
+# The controller's models: the shift scheduler's rules and limits, and the FAT observer against
+# trajectories integrated from the driveline equations (typed over double, float and Q40_24).
+add_executable(flyshift-test-firmware-models test_scheduler.cpp test_observer.cpp)
+target_link_libraries(flyshift-test-firmware-models PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
+gtest_discover_tests(flyshift-test-firmware-models TEST_PREFIX "firmware.")
