@@ -97,7 +97,9 @@ void run_realtime(RealtimeStepper& stepper, const RealtimeOptions& options,
     const std::int64_t woke = monotonic_ns();
     report.lateness.add(woke - deadline);
 
-    stepper.step(deadline);
+    // At the time it woke, not the deadline: the frames read now arrived up to then, and the
+    // firmware's timeouts and step-timing check see the real time.
+    stepper.step(woke);
     ++report.steps;
 
     const std::int64_t done = monotonic_ns();

@@ -1,6 +1,7 @@
 #include "flyshift/tcu_linux/tcu_port.hpp"
 
 #include <algorithm>
+#include <ctime>
 
 #include "flyshift/can/flyshift_hil.hpp"
 
@@ -15,10 +16,17 @@ bool is_hil_frame(const hal::CanFrame& frame) {
   });
 }
 
+std::int64_t kernel_clock_offset_ns() {
+  timespec realtime{};
+  timespec monotonic{};
+  static_cast<void>(::clock_gettime(CLOCK_REALTIME, &realtime));
+  static_cast<void>(::clock_gettime(CLOCK_MONOTONIC, &monotonic));
+  return (static_cast<std::int64_t>(realtime.tv_sec) - monotonic.tv_sec) * 1'000'000'000 +
+         (realtime.tv_nsec - monotonic.tv_nsec);
+}
+
 std::span<const hal::CanFrame> TcuPort::step(std::int64_t now_ns,
                                              std::span<hal::CanFrame> received) {
-  for (hal::CanFrame& frame : received)
-    frame.timestamp_ns = now_ns;
   const std::size_t count = tcu_.step(now_ns, received, to_send_);
   const std::span<const hal::CanFrame> sent(to_send_.data(), count);
   for (const hal::CanFrame& frame : sent)
@@ -55,6 +63,13 @@ void RealtimeStepper::step(std::int64_t now_ns) {
     received_[count++] = frame;
   }
   if (count == received_.size()) ++stats.rx_buffer_full;
+  const std::int64_t offset_ns = clock_offset_();
+  for (std::size_t k = 0; k < count; ++k) {
+    std::int64_t& stamp_ns = received_[k].timestamp_ns;
+    if (stamp_ns == 0) continue;  // not stamped: unknown
+    stamp_ns -= offset_ns;
+    if (stamp_ns > now_ns && stamp_ns - now_ns <= kArrivalToleranceNs) stamp_ns = now_ns;
+  }
   static_cast<void>(port_.step(now_ns, std::span<hal::CanFrame>(received_.data(), count)));
 }
 
@@ -120,6 +135,8 @@ bool LockstepSession::tick(const hal::CanFrame& frame) {
 
   last_step_ns_ = static_cast<std::int64_t>(tick.HilStepCounter) *
                   static_cast<std::int64_t>(tick.HilStepPeriod_us) * 1000;
+  for (std::size_t k = 0; k < pending_count_; ++k)
+    pending_[k].timestamp_ns = 0;  // the bus's clock: no relation to the simulated time
   static_cast<void>(
       port_.step(last_step_ns_, std::span<hal::CanFrame>(pending_.data(), pending_count_)));
   pending_count_ = 0;

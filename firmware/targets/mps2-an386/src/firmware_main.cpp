@@ -23,8 +23,9 @@ volatile std::uint32_t g_ticks = 0;  // NOLINT(cppcoreguidelines-avoid-non-const
 // Monotonic time from the tick count: the HAL clock interface a port provides.
 class SysTickClock final : public flyshift::hal::Clock {
  public:
-  [[nodiscard]] std::int64_t now_ns() const override {
-    return static_cast<std::int64_t>(ticks_64()) * kNsPerStep;
+  [[nodiscard]] std::int64_t now_ns() const override { return ns_of(ticks_64()); }
+  [[nodiscard]] static std::int64_t ns_of(std::uint64_t ticks) {
+    return static_cast<std::int64_t>(ticks) * kNsPerStep;
   }
   // The 32-bit tick count extended to 64 bits (it wraps after 49 days).
   [[nodiscard]] std::uint64_t ticks_64() const {
@@ -93,7 +94,10 @@ void flyshift_main() {
            bus.receive(received[count]) == flyshift::hal::ReceiveStatus::kReceived) {
       if (!received[count].is_error()) ++count;
     }
-    const std::size_t written = tcu.step(clock.now_ns(), std::span(received).first(count), to_send);
+    // The step's time is the tick it woke for, read once: a second reading could see the
+    // next tick and give the step a time its frames were not judged at.
+    const std::size_t written =
+        tcu.step(SysTickClock::ns_of(now), std::span(received).first(count), to_send);
     for (std::size_t k = 0; k < written; ++k)
       static_cast<void>(bus.send(to_send[k]));
     bus.poll();

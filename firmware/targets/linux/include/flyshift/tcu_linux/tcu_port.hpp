@@ -1,8 +1,9 @@
 // The TCU on a bus, one step at a time: what the Linux target's two loops share.
 //
-//   TcuPort           steps firmware::Tcu<double> with the frames it is given, stamped with
-//                     the step's time, and sends the frames the step returns, in order.
-//   RealtimeStepper   one real-time step: every frame pending on the bus, then TcuPort.
+//   TcuPort           steps firmware::Tcu<double> with the frames it is given (stamped in
+//                     the TCU's time base, or 0), and sends the frames the step returns.
+//   RealtimeStepper   one real-time step: every frame pending on the bus, its kernel stamp
+//                     moved onto the loop's clock, then TcuPort.
 //   LockstepSession   the HIL lockstep protocol (can_dbc/flyshift_hil.dbc): vehicle frames
 //                     are collected until HIL_Tick(k); then one step at
 //                     now = k * HilStepPeriod_us, its frames, then HIL_TickAck(k).
@@ -14,10 +15,12 @@
 // controller's reports (warning, passive, bus-off, restarted) reach Tcu::step, whose bus
 // state treats every message as lost while bus-off. A full receive buffer never drops an
 // error frame for a data frame (lockstep: it takes the newest data frame's place; real time:
-// what does not fit waits for the next step). Every frame handed to Tcu::step carries the
-// step's time as its timestamp: the
-// kernel stamps with CLOCK_REALTIME, the loop's clock is CLOCK_MONOTONIC (or simulated time
-// in lockstep), and the firmware ignores frames stamped in its future.
+// what does not fit waits for the next step). Every frame handed to Tcu::step carries its
+// time of reception in the TCU's time base, so that the firmware's supervision judges it
+// (from the future, a delayed or replayed copy): in real time the kernel's CLOCK_REALTIME
+// stamp moved onto the loop's CLOCK_MONOTONIC by the offset between the two clocks, read each
+// step; in lockstep none (0: unknown), since the bus's clock has no relation to the
+// simulated time.
 //
 // Nothing here allocates: the buffers are members, sized at compile time (place the objects
 // in static storage or allocate them at start-up).
@@ -70,8 +73,8 @@ class TcuPort {
   TcuPort(firmware::Tcu<double>& tcu, hal::CanBus& bus, StepObserver* observer = nullptr)
       : tcu_(tcu), bus_(bus), observer_(observer) {}
 
-  // Stamps `received` with `now_ns`, steps the TCU, sends its frames in order. Returns the
-  // frames the step produced (sent or not).
+  // Steps the TCU with `received` (stamped in its time base, or 0), sends its frames in
+  // order. Returns the frames the step produced (sent or not).
   std::span<const hal::CanFrame> step(std::int64_t now_ns, std::span<hal::CanFrame> received);
   // Sends one frame of our own (the tick acknowledgement), counted like the TCU's.
   void send(const hal::CanFrame& frame);
@@ -89,15 +92,27 @@ class TcuPort {
   BusStats stats_{};
 };
 
+// CLOCK_REALTIME - CLOCK_MONOTONIC now, in ns: what a kernel receive stamp is ahead of the
+// loop's clock.
+[[nodiscard]] std::int64_t kernel_clock_offset_ns();
+
+// A frame stamped up to this far after the step's time arrived while the step drained the
+// socket (or within the jitter of reading the two clocks): it is taken as received now.
+inline constexpr std::int64_t kArrivalToleranceNs = 1'000'000;
+
 class RealtimeStepper {
  public:
-  explicit RealtimeStepper(TcuPort& port) : port_(port) {}
+  using ClockOffset = std::int64_t (*)();
+  explicit RealtimeStepper(TcuPort& port, ClockOffset clock_offset = &kernel_clock_offset_ns)
+      : port_(port), clock_offset_(clock_offset) {}
   // Takes every frame pending on the bus (up to kRxFramesPerStep; the rest stay queued for
-  // the next step) and runs one step at `now_ns`.
+  // the next step), moves their stamps onto the step's clock and runs one step at `now_ns`
+  // (the time the step woke).
   void step(std::int64_t now_ns);
 
  private:
   TcuPort& port_;
+  ClockOffset clock_offset_;
   std::array<hal::CanFrame, kRxFramesPerStep> received_{};
 };
 
