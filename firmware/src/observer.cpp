@@ -20,6 +20,9 @@ void FatObserver<Scalar>::configure(const Calibration<Scalar>& calibration) {
   k_f_ = calibration.has_planetary ? calibration.k_f_n_m_s2 : Scalar{};
   road_n_to_nm_ = calibration.wheel_radius_m / calibration.final_drive_ratio;
   grade_force_per_sine_n_ = calibration.mass_kg * from_double<Scalar>(9.81);
+  grade_torque_limit_nm_ = grade_force_per_sine_n_ * road_n_to_nm_;  // sin(theta) = 1
+  engine_bias_limit_nm_ = calibration.engine_request_max_nm;
+  clutch_correction_limit_nm_ = from_double<Scalar>(2.0) * calibration.clutch_hold_capacity_nm;
   const Scalar one = from_double<Scalar>(1.0);
   for (int gear = 0; gear <= kGearCount; ++gear) {
     GearModel& m = gear_models_[static_cast<std::size_t>(gear)];
@@ -74,10 +77,8 @@ void FatObserver<Scalar>::predict_slipping(Scalar w_e, Scalar w_l, Scalar T_e, S
 }
 
 template <typename Scalar>
-typename FatObserver<Scalar>::SlipDynamics FatObserver<Scalar>::slip_dynamics(Scalar w_e,
-                                                                              Scalar w_l,
-                                                                              Scalar T_e,
-                                                                              int gear) const {
+SlipDynamics<Scalar> FatObserver<Scalar>::slip_dynamics(Scalar w_e, Scalar w_l, Scalar T_e,
+                                                        int gear) const {
   Scalar w_e_dot{};
   Scalar w_l_dot{};
   predict_slipping(w_e, w_l, T_e, Scalar{}, gear, w_e_dot, w_l_dot);
@@ -93,7 +94,6 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
   e.w_f_rad_s = c_.alpha_p * in.w_e_rad_s - c_.alpha_s * in.w_l_rad_s;  // eq. 6
   e.E_f_j = from_double<Scalar>(0.5) * c_.J_f_kg_m2 * e.w_f_rad_s * e.w_f_rad_s;
   e.ratio_i = in.w_l_rad_s > from_double<Scalar>(1.0) ? in.w_e_rad_s / in.w_l_rad_s : Scalar{};
-  time_since_start_s_ += c_.step_s;
   if (topology == ObserverTopology::slipping) {
     // Between updates the clutch torque follows the reported capacity (the model part).
     const Scalar slip = in.w_e_rad_s - in.w_p_rad_s;
@@ -107,6 +107,12 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
     return e;
   }
   const Scalar dt = in.dt_since_sample_s;
+  // The estimates count as converged after a second of updates (of samples, not of steps: an
+  // observer that had no sample for a while has learnt nothing meanwhile). The time saturates
+  // there, so that it neither stops advancing (float, after hours) nor overflows a narrow Q
+  // format.
+  const Scalar valid_after_s = from_double<Scalar>(1.0);
+  time_since_start_s_ = min_of(time_since_start_s_ + dt, valid_after_s + dt);
   const Scalar half = from_double<Scalar>(0.5);
   e.w_e_dot_rad_s2 = (in.w_e_rad_s - last_w_e_) / dt;
   e.w_l_dot_rad_s2 = (in.w_l_rad_s - last_w_l_) / dt;
@@ -175,12 +181,17 @@ const ObserverEstimates<Scalar>& FatObserver<Scalar>::update(const ObserverInput
                                from_double<Scalar>(0.9));
   e.grade_pct = from_double<Scalar>(100.0) * sine / sqrt_of(from_double<Scalar>(1.0) - sine * sine);
   e.T_l_nm = T_known + e.T_grade_nm;
-  e.valid = time_since_start_s_ > from_double<Scalar>(1.0);
+  e.valid = time_since_start_s_ > valid_after_s;
+  // One comparison each, false for NaN too.
+  e.diverged = !(abs_of(e.T_grade_nm) <= grade_torque_limit_nm_) ||
+               !(abs_of(e.dT_e_nm) <= engine_bias_limit_nm_) ||
+               !(abs_of(e.dT_cl_nm) <= clutch_correction_limit_nm_);
   return e;
 }
 
-template class FatObserver<double>;
-template class FatObserver<float>;
-template class FatObserver<Q40_24>;
+// Final, never deleted through its interface (observer.hpp): no virtual destructor.
+template class FatObserver<double>;  // NOLINT(cppcoreguidelines-virtual-class-destructor)
+template class FatObserver<float>;   // NOLINT(cppcoreguidelines-virtual-class-destructor)
+template class FatObserver<Q40_24>;  // NOLINT(cppcoreguidelines-virtual-class-destructor)
 
 }  // namespace flyshift::firmware

@@ -4,9 +4,44 @@
 
 namespace flyshift::firmware {
 
+namespace {
+// An abort's cause as the machine's transition cause.
+constexpr TransitionCause cause_of(AbortCause cause) {
+  switch (cause) {
+    case AbortCause::release_timeout:
+      return TransitionCause::release_timeout;
+    case AbortCause::neutral_timeout:
+      return TransitionCause::neutral_timeout;
+    case AbortCause::gear_engage_timeout:
+      return TransitionCause::gear_engage_timeout;
+    case AbortCause::clutch_engage_timeout:
+      return TransitionCause::clutch_engage_timeout;
+    case AbortCause::shift_timeout:
+      return TransitionCause::shift_timeout;
+    case AbortCause::feedback_lost:
+      return TransitionCause::feedback_lost;
+    case AbortCause::none:
+      break;
+  }
+  return TransitionCause::none;
+}
+}  // namespace
+
 template <typename Scalar>
 void ShiftSequencer<Scalar>::configure(const Calibration<Scalar>& calibration) {
   c_ = calibration;
+  timeouts_ = {
+      .release_ns = nanoseconds_of(calibration.release_timeout_s),
+      .neutral_ns = nanoseconds_of(calibration.neutral_timeout_s),
+      .gear_engage_ns = nanoseconds_of(calibration.gear_engage_timeout_s),
+      .ratio_change_ns = nanoseconds_of(calibration.ratio_change_timeout_s),
+      .clutch_engage_ns = nanoseconds_of(calibration.clutch_engage_timeout_s),
+      .torque_restore_ns =
+          nanoseconds_of(calibration.torque_restore_time_s) + kTorqueRestoreGraceNs,
+      .shift_ns = nanoseconds_of(calibration.shift_timeout_s),
+      .abort_ns = nanoseconds_of(calibration.abort_timeout_s),
+      .feedback_hold_ns = nanoseconds_of(calibration.feedback_hold_s),
+  };
   handshake_.configure(calibration);
   reset(0);
 }
@@ -19,10 +54,10 @@ void ShiftSequencer<Scalar>::reset(int engaged_gear) {
   out_.to_gear = engaged_gear;
   handshake_.reset();
   wanted_ = {};
-  phase_time_s_ = Scalar{};
-  shift_time_s_ = Scalar{};
+  // The clocks start at the next step's time (reset and resume come between steps).
+  clock_pending_ = true;
+  entry_pending_ = false;
   since_shift_s_ = c_.min_time_between_shifts_s;
-  feedback_lost_s_ = Scalar{};
   aborts_in_shift_ = 0;
   locked_ = false;
   request_nm_ = Scalar{};
@@ -30,23 +65,34 @@ void ShiftSequencer<Scalar>::reset(int engaged_gear) {
 }
 
 template <typename Scalar>
-void ShiftSequencer<Scalar>::enter_safe_state() {
+void ShiftSequencer<Scalar>::enter_safe_state(TransitionCause cause) {
   out_.clutch_capacity_nm = Scalar{};
   out_.clutch_open = true;
   out_.gear_request = GearRequest::hold;
   out_.engine = {};
-  out_.phase = ShiftPhase::abort;
   out_.shift_in_progress = false;
   out_.lockup_commanded = false;
-  out_.safe_state = true;
   handshake_.reset();
   locked_ = false;
+  if (out_.phase != ShiftPhase::safe_state) transition(ShiftPhase::safe_state, cause);
 }
 
 template <typename Scalar>
-void ShiftSequencer<Scalar>::enter(ShiftPhase phase) {
-  out_.phase = phase;
-  phase_time_s_ = Scalar{};
+void ShiftSequencer<Scalar>::transition(ShiftPhase next, TransitionCause cause) {
+  if (!is_listed(out_.phase, next, cause)) ++out_.unlisted_transitions;
+  out_.last_transition = {out_.phase, next, cause};
+  ++out_.transition_count;
+  out_.phase = next;
+  phase_entered_ns_ = now_ns_;
+  entry_pending_ = true;
+}
+
+template <typename Scalar>
+Scalar ShiftSequencer<Scalar>::phase_time_s() const {
+  // Saturated: every phase that reads its time has a timeout far below this, and a narrow
+  // fixed-point format must not overflow in a phase without one (Drive).
+  const std::int64_t elapsed = phase_elapsed_ns();
+  return seconds_from_ns<Scalar>(elapsed < kPhaseTimeLimitNs ? elapsed : kPhaseTimeLimitNs);
 }
 
 template <typename Scalar>
@@ -73,19 +119,22 @@ void ShiftSequencer<Scalar>::start_shift(const SequencerInputs<Scalar>& in) {
   out_.direction = in.target_gear > in.engaged_gear ? ShiftDirection::up : ShiftDirection::down;
   out_.shift_in_progress = true;
   out_.last_abort = AbortCause::none;
-  shift_time_s_ = Scalar{};
-  feedback_lost_s_ = Scalar{};
+  shift_started_ns_ = now_ns_;
   aborts_in_shift_ = 0;
   handshake_.rearm();
   request_nm_ = in.T_driver_nm;
-  enter(ShiftPhase::clutch_release);
+  transition(ShiftPhase::clutch_release, TransitionCause::shift_requested);
 }
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::abort_shift(AbortCause cause) {
   out_.last_abort = cause;
   ++aborts_in_shift_;
-  enter(ShiftPhase::abort);
+  // The abort's entry action, in the step it is decided: the gear held and no engine request
+  // from here (the phase that timed out had asked for a gear move or a torque this step).
+  out_.gear_request = GearRequest::hold;
+  wanted_ = {};
+  transition(ShiftPhase::abort, cause_of(cause));
 }
 
 // Without feedback (LimpHome: a required message stale, an actuator fault) most phases abort:
@@ -107,7 +156,7 @@ template <typename Scalar>
 bool ShiftSequencer<Scalar>::rides_through_feedback_loss() const {
   if (out_.phase == ShiftPhase::torque_restore) return true;
   return out_.phase == ShiftPhase::clutch_engage && !intervening() &&
-         !(c_.feedback_hold_s < feedback_lost_s_);
+         !(now_ns_ - feedback_ok_ns_ > timeouts_.feedback_hold_ns);
 }
 
 template <typename Scalar>
@@ -119,23 +168,29 @@ void ShiftSequencer<Scalar>::hold_engagement() {
 }
 
 template <typename Scalar>
-const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInputs<Scalar>& in,
-                                                             const FatObserver<Scalar>& observer) {
+const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(
+    const SequencerInputs<Scalar>& in, const DrivelineModel<Scalar>& observer) {
   out_.lockup_commanded = false;
   wanted_ = {};
-  if (out_.safe_state) {
+  now_ns_ = in.now_ns;
+  if (clock_pending_) {
+    phase_entered_ns_ = now_ns_;
+    shift_started_ns_ = now_ns_;
+    feedback_ok_ns_ = now_ns_;
+    clock_pending_ = false;
+  }
+  if (in.feedback_ok) feedback_ok_ns_ = now_ns_;
+  if (out_.phase == ShiftPhase::safe_state) {
     enter_safe_state();
     out_.gear_target = in.engaged_gear;
     return out_;
   }
+  // A dwell for the scheduler, not a safety timeout: summed per step and saturated.
   since_shift_s_ = min_of(since_shift_s_ + c_.step_s, from_double<Scalar>(1000.0));
-  phase_time_s_ += c_.step_s;
   if (out_.shift_in_progress && out_.phase != ShiftPhase::abort) {
-    shift_time_s_ += c_.step_s;
-    feedback_lost_s_ = in.feedback_ok ? Scalar{} : feedback_lost_s_ + c_.step_s;
     if (!in.feedback_ok && !rides_through_feedback_loss()) {
       abort_shift(AbortCause::feedback_lost);
-    } else if (c_.shift_timeout_s < shift_time_s_) {
+    } else if (now_ns_ - shift_started_ns_ > timeouts_.shift_ns) {
       abort_shift(AbortCause::shift_timeout);
     }
   }
@@ -152,8 +207,8 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
       out_.gear_target = 0;
       want_engine(out_.engine.mode, request_nm_);  // keep the release phase's request
       if (in.neutral && in.engaged_gear == 0) {
-        enter(ShiftPhase::gear_engage);
-      } else if (c_.neutral_timeout_s < phase_time_s_) {
+        transition(ShiftPhase::gear_engage, TransitionCause::neutral_reached);
+      } else if (phase_elapsed_ns() > timeouts_.neutral_ns) {
         abort_shift(AbortCause::neutral_timeout);
       }
       break;
@@ -173,11 +228,11 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
         const bool speed_control =
             down || (uses_speed_control() && c_.strategy != ShiftStrategy::amt_baseline);
         if (speed_control && handshake_.available()) {
-          enter(ShiftPhase::ratio_change);
+          transition(ShiftPhase::ratio_change, TransitionCause::gear_engaged);
         } else {
-          begin_engagement(in, observer);
+          begin_engagement(in, observer, TransitionCause::gear_engaged);
         }
-      } else if (c_.gear_engage_timeout_s < phase_time_s_) {
+      } else if (phase_elapsed_ns() > timeouts_.gear_engage_ns) {
         abort_shift(AbortCause::gear_engage_timeout);
       }
       break;
@@ -197,11 +252,10 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
     case ShiftPhase::abort:
       step_abort(in, observer);
       break;
+    case ShiftPhase::safe_state:
+      break;  // handled above
   }
-  if (out_.safe_state) {
-    enter_safe_state();
-    return out_;
-  }
+  if (out_.phase == ShiftPhase::safe_state) return out_;
   if (c_.strategy == ShiftStrategy::comfort && in.feedback_ok) {
     // Comfort limits the rate of the engine request too: from the driver's torque into the
     // intervention, between its set points, and back (the jerk an engine step would cause).
@@ -217,7 +271,7 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(const SequencerInpu
       }
     }
   }
-  handshake_.update(wanted_, in.intervention_acknowledged, in.engine_available);
+  handshake_.update(wanted_, in.intervention_acknowledged, in.engine_available, now_ns_);
   out_.engine = handshake_.request();
   const int slip_gear = out_.shift_in_progress ? out_.to_gear : in.engaged_gear;
   out_.slip_rad_s = slip_of(in, slip_gear);
@@ -290,13 +344,13 @@ void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::step_release(const SequencerInputs<Scalar>& in,
-                                          const FatObserver<Scalar>& observer) {
+                                          const DrivelineModel<Scalar>& observer) {
   out_.gear_request = GearRequest::hold;
   out_.gear_target = out_.from_gear;
-  if (phase_time_s_ < c_.step_s + c_.step_s && c_.strategy != ShiftStrategy::amt_baseline) {
+  if (take_entry() && c_.strategy != ShiftStrategy::amt_baseline) {
     // Entry: drop straight to a little above the torque the clutch carries, so the release
     // ramp starts where the clutch begins to slip.
-    const Scalar carried = abs_of(observer.estimates().T_cl_nm) * from_double<Scalar>(1.1) +
+    const Scalar carried = abs_of(observer.clutch_torque_estimate_nm()) * from_double<Scalar>(1.1) +
                            c_.clutch_open_threshold_nm;
     out_.clutch_capacity_nm = min_of(out_.clutch_capacity_nm, carried);
   }
@@ -309,15 +363,15 @@ void ShiftSequencer<Scalar>::step_release(const SequencerInputs<Scalar>& in,
   }
   set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
   if (out_.clutch_open && clutch_reported_open(in)) {
-    enter(ShiftPhase::neutral);
-  } else if (c_.release_timeout_s < phase_time_s_) {
+    transition(ShiftPhase::neutral, TransitionCause::clutch_open);
+  } else if (phase_elapsed_ns() > timeouts_.release_ns) {
     abort_shift(AbortCause::release_timeout);
   }
 }
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::step_ratio_change(const SequencerInputs<Scalar>& in,
-                                               const FatObserver<Scalar>& observer) {
+                                               const DrivelineModel<Scalar>& observer) {
   set_capacity(Scalar{});
   out_.gear_request = GearRequest::hold;
   out_.gear_target = out_.to_gear;
@@ -340,17 +394,22 @@ void ShiftSequencer<Scalar>::step_ratio_change(const SequencerInputs<Scalar>& in
   request_nm_ = Scalar{} < per_nm ? (wanted_w_e_dot - w_e_dot_0) / per_nm : in.T_driver_nm;
   request_nm_ = clamp_of(request_nm_, c_.engine_request_min_nm, c_.engine_request_max_nm);
   want_engine(InterventionMode::set, request_nm_, true);
+  // Close the clutch near the new gear's speed; on a timeout or a silent ECU the slip loop
+  // alone finishes the synchronisation.
   const Scalar exit_slip = c_.min_slip_exit_rpm * from_double<Scalar>(kRadSPerRpm);
-  if (abs_of(slip_of(in, out_.to_gear)) < exit_slip || !handshake_.available() ||
-      c_.ratio_change_timeout_s < phase_time_s_) {
-    // On a timeout or a silent ECU the slip loop alone finishes the synchronisation.
-    begin_engagement(in, observer);
+  if (abs_of(slip_of(in, out_.to_gear)) < exit_slip) {
+    begin_engagement(in, observer, TransitionCause::speeds_matched);
+  } else if (!handshake_.available()) {
+    begin_engagement(in, observer, TransitionCause::engine_unavailable);
+  } else if (phase_elapsed_ns() > timeouts_.ratio_change_ns) {
+    begin_engagement(in, observer, TransitionCause::ratio_change_timeout);
   }
 }
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
-                                              const FatObserver<Scalar>& observer) {
+                                              const DrivelineModel<Scalar>& observer,
+                                              TransitionCause cause) {
   slip_start_rad_s_ = slip_of(in, out_.to_gear);
   engage_duration_s_ =
       c_.strategy == ShiftStrategy::comfort ? c_.comfort_engage_time_s : c_.engage_time_s;
@@ -390,16 +449,17 @@ void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
   lockup_overshoot_rad_s_ = sign * from_double<Scalar>(10.0) * s_e * x * sqrt_of(x);
   slip_error_integral_ = Scalar{};
   restore_from_nm_ = handshake_.state() == HandshakeState::active ? request_nm_ : in.T_driver_nm;
-  enter(ShiftPhase::clutch_engage);
+  transition(ShiftPhase::clutch_engage, cause);
 }
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& in,
-                                                const FatObserver<Scalar>& observer) {
+                                                const DrivelineModel<Scalar>& observer) {
   out_.gear_request = GearRequest::hold;
   out_.gear_target = out_.to_gear;
   const Scalar one = from_double<Scalar>(1.0);
-  const Scalar progress = clamp_of(phase_time_s_ / engage_duration_s_, Scalar{}, one);
+  const Scalar phase_time = phase_time_s();
+  const Scalar progress = clamp_of(phase_time / engage_duration_s_, Scalar{}, one);
   // A quintic from the slip s0 and its rate v0 at the start to -overshoot d at rest:
   // s(p) = -d + (s0 + d) h(p) + v0 T g(p), with h(p) = 1 - p^3 (10 - 15 p + 6 p^2) and
   // g(p) = p (1 + 3 p) (1 - p)^3. The first derivative starts at v0 (the clutch torque
@@ -421,7 +481,7 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   // that much, so the command leads the profile and the clutch delivers it on time.
   // h' = -30 p^2 (1 - p)^2, g' = (1 - p)^2 (1 + 2 p - 15 p^2).
   const Scalar ahead = clamp_of(
-      (phase_time_s_ + c_.clutch_actuator_time_constant_s) / engage_duration_s_, Scalar{}, one);
+      (phase_time + c_.clutch_actuator_time_constant_s) / engage_duration_s_, Scalar{}, one);
   const Scalar q_ahead = one - ahead;
   const Scalar h_dot = -from_double<Scalar>(30.0) * ahead * ahead * q_ahead * q_ahead;
   const Scalar g_dot =
@@ -465,7 +525,7 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   // profile (3 / slip_gain) is locked from further out, still below lockup_slip.
   const Scalar T_lock = b < Scalar{} ? -a / b : out_.clutch_capacity_nm;
   const bool settled_late =
-      engage_duration_s_ + from_double<Scalar>(3.0) / c_.slip_gain_1_s < phase_time_s_;
+      engage_duration_s_ + from_double<Scalar>(3.0) / c_.slip_gain_1_s < phase_time;
   // Synchronism is a lock only with the capacity to hold it: an open clutch that the engine
   // sweeps through zero slip (a down shift's speed control) is not locked.
   const bool can_hold = !(in.clutch_capacity_nm < abs_of(T_lock));
@@ -476,8 +536,8 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
     out_.clutch_open = false;
     out_.lockup_commanded = true;
     restore_from_nm_ = request_nm_;
-    enter(ShiftPhase::torque_restore);
-  } else if (c_.clutch_engage_timeout_s < phase_time_s_) {
+    transition(ShiftPhase::torque_restore, TransitionCause::locked);
+  } else if (phase_elapsed_ns() > timeouts_.clutch_engage_ns) {
     abort_shift(AbortCause::clutch_engage_timeout);
   }
 }
@@ -490,39 +550,46 @@ void ShiftSequencer<Scalar>::step_torque_restore(const SequencerInputs<Scalar>& 
                                                             : c_.clutch_apply_rate_nm_s;
   set_capacity(ramp(out_.clutch_capacity_nm, c_.clutch_hold_capacity_nm, rate));
   const Scalar progress =
-      min_of(phase_time_s_ / c_.torque_restore_time_s, from_double<Scalar>(1.0));
+      min_of(phase_time_s() / c_.torque_restore_time_s, from_double<Scalar>(1.0));
   if (intervening() && in.feedback_ok && progress < from_double<Scalar>(1.0)) {
     request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
     want_engine(InterventionMode::set, request_nm_);
   }
   const bool capacity_done = !(out_.clutch_capacity_nm < c_.clutch_hold_capacity_nm);
   if ((capacity_done && !(progress < from_double<Scalar>(1.0))) ||
-      c_.torque_restore_time_s + from_double<Scalar>(1.0) < phase_time_s_) {
+      phase_elapsed_ns() > timeouts_.torque_restore_ns) {
     locked_ = true;
     out_.shift_in_progress = false;
     out_.direction = ShiftDirection::none;
     since_shift_s_ = Scalar{};
-    enter(ShiftPhase::drive);
+    transition(ShiftPhase::drive, TransitionCause::restored);
   }
 }
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::step_abort(const SequencerInputs<Scalar>& in,
-                                        const FatObserver<Scalar>& observer) {
+                                        const DrivelineModel<Scalar>& observer) {
   // Open the clutch, drop the request, hold the gear; then recover.
   set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
   out_.gear_request = GearRequest::hold;
   out_.gear_target = in.engaged_gear;
-  if (!(out_.clutch_open && clutch_reported_open(in)) ||
-      phase_time_s_ < from_double<Scalar>(0.05)) {
+  // Every wait here is bounded: a clutch that does not report open, or feedback that does not
+  // come back, within abort_timeout_s leaves the car in the safe state (clutch open, gear
+  // held, no request) instead of waiting in the abort for ever.
+  const bool waited_out = phase_elapsed_ns() > timeouts_.abort_ns;
+  if (!(out_.clutch_open && clutch_reported_open(in)) || phase_elapsed_ns() < kAbortDwellNs) {
+    if (waited_out) enter_safe_state(TransitionCause::abort_timeout);
     return;
   }
-  if (!in.feedback_ok) return;  // coast with the clutch open until the feedback is back
+  if (!in.feedback_ok) {  // coast with the clutch open until the feedback is back
+    if (waited_out) enter_safe_state(TransitionCause::abort_timeout);
+    return;
+  }
   if (aborts_in_shift_ >= 2) {
-    out_.safe_state = true;
+    enter_safe_state(TransitionCause::second_abort);
     return;
   }
-  shift_time_s_ = Scalar{};
+  shift_started_ns_ = now_ns_;
   request_nm_ = in.T_driver_nm;
   // A shift cut short only because its feedback was missing for a moment (a late message,
   // a stalled bus) goes on once the feedback is back, where the car still wants it: going
@@ -536,16 +603,16 @@ void ShiftSequencer<Scalar>::step_abort(const SequencerInputs<Scalar>& in,
     const bool to_gear_usable =
         out_.last_abort != AbortCause::gear_engage_timeout && engine_speed_fits(in, out_.to_gear);
     if (!to_gear_usable) out_.to_gear = out_.from_gear;
-    enter(ShiftPhase::gear_engage);
+    transition(ShiftPhase::gear_engage, TransitionCause::recovered_in_neutral);
   } else if (feedback_was_lost && in.allow_shift && in.engaged_gear == out_.from_gear &&
              out_.to_gear != out_.from_gear && in.target_gear == out_.to_gear) {
     // Still in the origin gear, the clutch open, the scheduler still asking for the shift:
     // the release phase again (it finds the clutch open and goes on to neutral).
     handshake_.rearm();
-    enter(ShiftPhase::clutch_release);
+    transition(ShiftPhase::clutch_release, TransitionCause::recovered_shift);
   } else {
     out_.to_gear = in.engaged_gear;
-    begin_engagement(in, observer);
+    begin_engagement(in, observer, TransitionCause::recovered_in_gear);
   }
 }
 
@@ -559,6 +626,7 @@ bool ShiftSequencer<Scalar>::engine_speed_fits(const SequencerInputs<Scalar>& in
 
 template <typename Scalar>
 void ShiftSequencer<Scalar>::resume(int engaged_gear, Scalar clutch_capacity_nm, bool locked) {
+  // reset() restarts the clocks at the next step's time: the abort below is timed from there.
   reset(engaged_gear);
   out_.clutch_capacity_nm = clamp_of(clutch_capacity_nm, Scalar{}, c_.clutch_hold_capacity_nm);
   out_.clutch_open = !(Scalar{} < out_.clutch_capacity_nm);
@@ -566,7 +634,7 @@ void ShiftSequencer<Scalar>::resume(int engaged_gear, Scalar clutch_capacity_nm,
   if (engaged_gear != 0 && !locked && c_.clutch_open_threshold_nm < out_.clutch_capacity_nm) {
     out_.shift_in_progress = true;
     aborts_in_shift_ = 1;  // the reset was the first upset of this "shift"
-    enter(ShiftPhase::abort);
+    transition(ShiftPhase::abort, TransitionCause::resumed_mid_shift);
   }
 }
 

@@ -13,6 +13,32 @@ namespace {
 
 namespace can = flyshift::can;
 
+// The firmware's enums are sent as the contract's values (TCU_Status): each cast below is
+// checked here, so the DBC and the code cannot drift apart.
+template <typename Ours, typename Contract>
+constexpr bool same_value(Ours ours, Contract contract) {
+  return static_cast<unsigned>(ours) == static_cast<unsigned>(contract);
+}
+using PhaseValue = can::TCU_Status::ShiftPhaseValue;
+static_assert(same_value(ShiftPhase::drive, PhaseValue::Drive));
+static_assert(same_value(ShiftPhase::clutch_release, PhaseValue::ClutchRelease));
+static_assert(same_value(ShiftPhase::neutral, PhaseValue::Neutral));
+static_assert(same_value(ShiftPhase::gear_engage, PhaseValue::GearEngage));
+static_assert(same_value(ShiftPhase::ratio_change, PhaseValue::RatioChange));
+static_assert(same_value(ShiftPhase::clutch_engage, PhaseValue::ClutchEngage));
+static_assert(same_value(ShiftPhase::torque_restore, PhaseValue::TorqueRestore));
+static_assert(same_value(ShiftPhase::abort, PhaseValue::Abort));
+static_assert(same_value(ShiftPhase::safe_state, PhaseValue::SafeState));
+using StrategyValue = can::TCU_Status::ShiftStrategyValue;
+static_assert(same_value(ShiftStrategy::max_power, StrategyValue::MaxPower));
+static_assert(same_value(ShiftStrategy::min_slip, StrategyValue::MinSlip));
+static_assert(same_value(ShiftStrategy::comfort, StrategyValue::Comfort));
+static_assert(same_value(ShiftStrategy::amt_baseline, StrategyValue::AmtBaseline));
+using DirectionValue = can::TCU_Status::ShiftDirectionValue;
+static_assert(same_value(ShiftDirection::none, DirectionValue::None));
+static_assert(same_value(ShiftDirection::up, DirectionValue::Upshift));
+static_assert(same_value(ShiftDirection::down, DirectionValue::Downshift));
+
 using hal::kNsPerMs;
 
 // Phase offsets of the TX schedule (ms), so the messages do not all leave in one step.
@@ -35,6 +61,16 @@ constexpr std::array<std::uint32_t, kRxMessageCount> kRxCycleMs = {
     can::SPD_PrimarySpeed::kCycleTime_ms,  can::SPD_OutputSpeed::kCycleTime_ms,
     can::SPD_FlywheelSpeed::kCycleTime_ms, can::DRV_DriverControls::kCycleTime_ms,
 };
+
+// A step late or early by more than half a period is reported (StepTiming) for this long
+// after: long enough to be seen on TCU_Faults (100 ms), not a fault of the car.
+constexpr std::int64_t kStepTimingReportNs = 1'000 * kNsPerMs;
+
+// How long a speed sample is carried to the step's time: two cycles of its message.
+constexpr std::int64_t kEngineSpeedCarryNs =
+    2 * static_cast<std::int64_t>(can::ECU_EngineData::kCycleTime_ms) * kNsPerMs;
+constexpr std::int64_t kOutputSpeedCarryNs =
+    2 * static_cast<std::int64_t>(can::SPD_OutputSpeed::kCycleTime_ms) * kNsPerMs;
 
 template <typename Scalar>
 constexpr Scalar rpm_to_rad_s(Scalar rpm) {
@@ -67,20 +103,18 @@ CalibrationCheck Tcu<Scalar>::configure(const Calibration<Scalar>& calibration) 
   calibration_valid_ = check.ok();
   calibration_ = calibration_valid_ ? calibration : Calibration<Scalar>{};
   period_ns_ = static_cast<std::int64_t>(std::llround(to_double(calibration_.step_s) * 1e9));
+  // A restart in full: every unit from its configure (the receive supervisors at the first
+  // step, with their cycle times), the rest by one assignment.
   observer_.configure(calibration_);
   scheduler_.configure(calibration_);
   sequencer_.configure(calibration_);
   speed_plausibility_.configure(calibration_);
   clutch_tracking_.configure(calibration_);
   bus_state_ = hal::BusStateTracker{};
-  gear_actuator_timeout_ = false;
-  resumed_ = false;
-  selector_ = Selector::unknown;
-  if (!calibration_valid_) sequencer_.enter_safe_state();
   diag_ = TcuDiagnostics<Scalar>{};
   diag_.calibration = check;
-  signals_ = VehicleSignals<Scalar>{};
-  started_ = false;
+  run_ = Run{};
+  if (!calibration_valid_) sequencer_.enter_safe_state();
   return check;
 }
 
@@ -91,12 +125,12 @@ void Tcu<Scalar>::start(std::int64_t now_ns) {
     rx_[k].reset(now_ns);
   }
   for (std::size_t k = 0; k < kTxMessageCount; ++k) {
-    next_tx_ns_[k] = now_ns + kTxOffsetMs[k] * kNsPerMs;
-    tx_counter_[k] = 0;
+    run_.next_tx_ns[k] = now_ns + kTxOffsetMs[k] * kNsPerMs;
+    run_.tx_counter[k] = 0;
   }
-  last_now_ns_ = now_ns;
-  have_output_sample_ = false;
-  started_ = true;
+  run_.last_now_ns = now_ns;
+  run_.have_output_sample = false;
+  run_.started = true;
 }
 
 template <typename Scalar>
@@ -108,7 +142,7 @@ void Tcu<Scalar>::accept(const hal::CanFrame& frame, std::int64_t now_ns, RxMess
   const bool in_range =
       frame.length == Message::kLengthBytes && Message::unpack(frame.payload(), m).ok();
   if (rx(which).template check<Message>(frame, now_ns, in_range) != RxVerdict::accepted) return;
-  VehicleSignals<Scalar>& s = signals_;
+  VehicleSignals<Scalar>& s = run_.signals;
   if constexpr (std::is_same_v<Message, can::ECU_EngineData>) {
     s.engine_running = m.EngineRunning;
     s.engine_speed_valid = m.EngineSpeedValid;
@@ -199,15 +233,18 @@ void Tcu<Scalar>::receive(const hal::CanFrame& frame, std::int64_t now_ns) {
 template <typename Scalar>
 std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame> received,
                               std::span<hal::CanFrame> to_send) {
-  if (!started_) start(now_ns);
+  if (!run_.started) start(now_ns);
   // The time step is checked: a step late or early by more than half a period is counted
   // (the control laws use the calibrated period; the timeouts use the real time).
   if (diag_.steps > 0) {
-    const std::int64_t spacing = now_ns - last_now_ns_;
-    if (spacing < period_ns_ / 2 || spacing > period_ns_ + period_ns_ / 2) ++diag_.timing_faults;
+    const std::int64_t spacing = now_ns - run_.last_now_ns;
+    if (spacing < period_ns_ / 2 || spacing > period_ns_ + period_ns_ / 2) {
+      ++diag_.timing_faults;
+      run_.timing_fault_until_ns = now_ns + kStepTimingReportNs;
+    }
   }
-  if (now_ns < last_now_ns_) now_ns = last_now_ns_;  // time never runs backwards in here
-  last_now_ns_ = now_ns;
+  if (now_ns < run_.last_now_ns) now_ns = run_.last_now_ns;  // time never runs backwards in here
+  run_.last_now_ns = now_ns;
   ++diag_.steps;
 
   for (RxSupervisor& supervisor : rx_)
@@ -222,8 +259,8 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
     if (supervisor.ok()) ok_bits |= 1U << k;
     all_received = all_received && supervisor.received_once();
   }
-  rx_ok_bits_ = ok_bits;
-  all_received_once_ = all_received;
+  run_.rx_ok_bits = ok_bits;
+  run_.all_received_once = all_received;
   condition(now_ns);
   control();
   return transmit(now_ns, to_send);
@@ -231,47 +268,50 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
 
 template <typename Scalar>
 void Tcu<Scalar>::condition(std::int64_t now_ns) {
-  VehicleSignals<Scalar>& s = signals_;
-  if (rx(RxMessage::engine_data).fresh()) w_e_sampled_.sample(s.w_e_rad_s, now_ns);
-  if (rx(RxMessage::output_speed).fresh()) w_l_sampled_.sample(s.w_l_rad_s, now_ns);
+  VehicleSignals<Scalar>& s = run_.signals;
+  const Scalar rate_limit = calibration_.speed_rate_limit_rad_s2;
+  if (rx(RxMessage::engine_data).fresh()) run_.w_e_sampled.sample(s.w_e_rad_s, now_ns, rate_limit);
+  if (rx(RxMessage::output_speed).fresh()) run_.w_l_sampled.sample(s.w_l_rad_s, now_ns, rate_limit);
   // The actuator model, one step on with the last command sent.
-  if (capacity_commanded_) {
+  if (run_.capacity_commanded) {
     const Scalar dt = calibration_.step_s;
-    actuator_setpoint_nm_ = step_towards(actuator_setpoint_nm_, sent_capacity_nm_,
-                                         calibration_.clutch_actuator_rate_nm_s * dt);
-    actuator_model_nm_ += (actuator_setpoint_nm_ - actuator_model_nm_) * dt /
-                          (calibration_.clutch_actuator_time_constant_s + dt);
+    run_.actuator_setpoint_nm = step_towards(run_.actuator_setpoint_nm, run_.sent_capacity_nm,
+                                             calibration_.clutch_actuator_rate_nm_s * dt);
+    run_.actuator_model_nm += (run_.actuator_setpoint_nm - run_.actuator_model_nm) * dt /
+                              (calibration_.clutch_actuator_time_constant_s + dt);
   } else {
-    actuator_setpoint_nm_ = s.clutch_capacity_nm;
-    actuator_model_nm_ = s.clutch_capacity_nm;
+    run_.actuator_setpoint_nm = s.clutch_capacity_nm;
+    run_.actuator_model_nm = s.clutch_capacity_nm;
   }
   if (rx(RxMessage::clutch_status).fresh()) {
-    clutch_tracking_.report(now_ns, s.clutch_capacity_nm, actuator_model_nm_, capacity_commanded_);
-    actuator_offset_nm_ = s.clutch_capacity_nm - actuator_model_nm_;
+    clutch_tracking_.report(now_ns, s.clutch_capacity_nm, run_.actuator_model_nm,
+                            run_.capacity_commanded);
+    run_.actuator_offset_nm = s.clutch_capacity_nm - run_.actuator_model_nm;
   }
-  capacity_now_ = max_of(actuator_model_nm_ + actuator_offset_nm_, Scalar{});
-  // Carried forward at most two cycles; beyond that the supervision reports the loss.
-  w_e_now_ = w_e_sampled_.have && now_ns - w_e_sampled_.time_ns <= 10 * kNsPerMs
-                 ? w_e_sampled_.at(now_ns)
-                 : s.w_e_rad_s;
-  w_l_now_ = w_l_sampled_.have && now_ns - w_l_sampled_.time_ns <= 20 * kNsPerMs
-                 ? w_l_sampled_.at(now_ns)
-                 : s.w_l_rad_s;
+  run_.capacity_now = max_of(run_.actuator_model_nm + run_.actuator_offset_nm, Scalar{});
+  // Carried forward at most two of the message's cycles; beyond that the supervision reports
+  // the loss.
+  run_.w_e_now = run_.w_e_sampled.have && now_ns - run_.w_e_sampled.time_ns <= kEngineSpeedCarryNs
+                     ? run_.w_e_sampled.at(now_ns)
+                     : s.w_e_rad_s;
+  run_.w_l_now = run_.w_l_sampled.have && now_ns - run_.w_l_sampled.time_ns <= kOutputSpeedCarryNs
+                     ? run_.w_l_sampled.at(now_ns)
+                     : s.w_l_rad_s;
   // Observer: the speeds as measured; a new output-speed sample drives its update.
   ObserverInputs<Scalar> in{};
-  in.w_e_rad_s = w_e_now_;
+  in.w_e_rad_s = run_.w_e_now;
   in.w_p_rad_s = s.w_p_rad_s;
-  in.w_l_rad_s = w_l_now_;
+  in.w_l_rad_s = run_.w_l_now;
   in.T_e_reported_nm = s.T_e_nm;
-  in.clutch_capacity_nm = capacity_now_;
+  in.clutch_capacity_nm = run_.capacity_now;
   in.gear = s.engaged_gear;
   in.speeds_fresh = rx(RxMessage::output_speed).fresh() && s.output_speed_valid &&
                     rx_ok(RxMessage::engine_data) && s.engine_speed_valid;
   if (in.speeds_fresh) {
-    const std::int64_t dt_ns = have_output_sample_ ? now_ns - last_output_sample_ns_ : 0;
+    const std::int64_t dt_ns = run_.have_output_sample ? now_ns - run_.last_output_sample_ns : 0;
     in.dt_since_sample_s = seconds_from_ns<Scalar>(dt_ns);
-    last_output_sample_ns_ = now_ns;
-    have_output_sample_ = true;
+    run_.last_output_sample_ns = now_ns;
+    run_.have_output_sample = true;
   }
   ObserverTopology topology = ObserverTopology::slipping;
   // Slip seen from 10 rpm: forty steps of the speed signals' resolution (0.25 rpm), and small
@@ -281,14 +321,14 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
     topology = ObserverTopology::neutral;
   } else if (s.clutch_capacity_nm < calibration_.clutch_open_threshold_nm) {
     topology = ObserverTopology::open;
-  } else if (abs_of(w_e_now_ - s.w_p_rad_s) < slip_seen) {
+  } else if (abs_of(run_.w_e_now - s.w_p_rad_s) < slip_seen) {
     topology = ObserverTopology::locked;
   }
   observer_.update(in, topology);
 
   // Plausibility of the speeds against each other (speed_plausibility.hpp).
   SpeedPlausibilityInputs<Scalar> speeds{};
-  speeds.w_e_rad_s = w_e_now_;
+  speeds.w_e_rad_s = run_.w_e_now;
   speeds.w_p_rad_s = s.w_p_rad_s;
   speeds.w_l_rad_s = s.w_l_rad_s;
   speeds.w_f_measured_rad_s = s.w_f_measured_rad_s;
@@ -303,16 +343,16 @@ void Tcu<Scalar>::condition(std::int64_t now_ns) {
 
 template <typename Scalar>
 void Tcu<Scalar>::control() {
-  const VehicleSignals<Scalar>& s = signals_;
+  const VehicleSignals<Scalar>& s = run_.signals;
   MonitorInputs monitor{};
   monitor.calibration_valid = calibration_valid_;
-  monitor.sequencer_safe_state = sequencer_.outputs().safe_state;
+  monitor.sequencer_safe_state = sequencer_.in_safe_state();
   monitor.shift_aborted = sequencer_.outputs().last_abort != AbortCause::none;
-  monitor.all_received_once = all_received_once_;
+  monitor.all_received_once = run_.all_received_once;
   // Bus-off: the controller neither sends nor receives; every message counts as lost at
   // once (not only after its timeout), until the controller reports its restart.
   const bool bus_off = bus_state_.state() == hal::BusState::kBusOff;
-  const std::uint32_t usable_bits = bus_off ? 0U : rx_ok_bits_;
+  const std::uint32_t usable_bits = bus_off ? 0U : run_.rx_ok_bits;
   const auto usable = [usable_bits](RxMessage which) {
     return (usable_bits & (1U << static_cast<unsigned>(which))) != 0U;
   };
@@ -334,13 +374,15 @@ void Tcu<Scalar>::control() {
   // clutch open: the gear actuator does not do what it is told.
   const AbortCause abort = sequencer_.outputs().last_abort;
   if (abort == AbortCause::neutral_timeout || abort == AbortCause::gear_engage_timeout) {
-    gear_actuator_timeout_ = true;
+    run_.gear_actuator_timeout = true;
   }
   monitor.clutch_fault = s.clutch_fault || clutch_tracking_.faulty();
-  monitor.gear_fault = s.gear_fault || gear_actuator_timeout_;
-  monitor.gear_engage_timeout = gear_actuator_timeout_;
-  const RxCounters& ecu = rx(RxMessage::engine_data).counters();
-  monitor.ecu_e2e_errors = ecu.bad_crc + ecu.wrong_sequence > 0U && !rx_ok(RxMessage::engine_data);
+  monitor.gear_fault = s.gear_fault || run_.gear_actuator_timeout;
+  monitor.gear_engage_timeout = run_.gear_actuator_timeout;
+  monitor.observer_fault = observer_.estimates().diverged;
+  monitor.step_timing_fault = run_.last_now_ns < run_.timing_fault_until_ns;
+  monitor.ecu_e2e_errors = !rx_ok(RxMessage::engine_data) &&
+                           rx(RxMessage::engine_data).recent_e2e_error(run_.last_now_ns);
   // The selector: an undefined value, or Park or Reverse at speed, is not obeyed; the last
   // plausible selector stays.
   const Scalar v_kmh = s.w_l_rad_s * calibration_.wheel_radius_m / calibration_.final_drive_ratio *
@@ -353,8 +395,8 @@ void Tcu<Scalar>::control() {
   const MonitorOutputs verdict = evaluate_safety(monitor);
   const OperatingMode mode = verdict.mode;
 
-  if (monitor.driver_controls_ok && monitor.selector_plausible) selector_ = s.selector;
-  const Selector selector = selector_;
+  if (monitor.driver_controls_ok && monitor.selector_plausible) run_.selector = s.selector;
+  const Selector selector = run_.selector;
   const bool drive_selected = selector == Selector::drive || selector == Selector::manual;
 
   SchedulerInputs<Scalar> sched{};
@@ -366,10 +408,10 @@ void Tcu<Scalar>::control() {
   sched.brake_bar = s.brake_bar;
   sched.time_since_last_shift_s = sequencer_.time_since_last_shift_s();
   sched.manual = selector == Selector::manual;
-  sched.paddle_up = s.paddle_up && !paddle_up_before_;
-  sched.paddle_down = s.paddle_down && !paddle_down_before_;
-  paddle_up_before_ = s.paddle_up;
-  paddle_down_before_ = s.paddle_down;
+  sched.paddle_up = s.paddle_up && !run_.paddle_up_before;
+  sched.paddle_down = s.paddle_down && !run_.paddle_down_before;
+  run_.paddle_up_before = s.paddle_up;
+  run_.paddle_down_before = s.paddle_down;
   sched.kickdown = s.kickdown;
   const bool mode_allows_shifts = mode == OperatingMode::normal || mode == OperatingMode::degraded;
   sched.shifts_allowed = mode_allows_shifts && monitor.driver_controls_ok;
@@ -378,22 +420,23 @@ void Tcu<Scalar>::control() {
   if (mode == OperatingMode::safe_state) {
     sequencer_.enter_safe_state();
   } else if (mode != OperatingMode::init) {
-    if (!resumed_) {
+    if (!run_.resumed) {
       // Out of Init (power-up, reset): take over the car as the actuators report it.
       const int gear = s.engaged_gear;
       const Scalar slip =
-          gear >= 1 ? abs_of(w_e_now_ - observer_.gear_ratio(gear) * w_l_now_) : Scalar{};
+          gear >= 1 ? abs_of(run_.w_e_now - observer_.gear_ratio(gear) * run_.w_l_now) : Scalar{};
       const bool locked = gear >= 1 && slip < rpm_to_rad_s(calibration_.lockup_slip_rpm) &&
                           calibration_.clutch_open_threshold_nm < s.clutch_capacity_nm;
       sequencer_.resume(gear, s.clutch_capacity_nm, locked);
-      resumed_ = true;
+      run_.resumed = true;
     }
     SequencerInputs<Scalar> seq{};
+    seq.now_ns = run_.last_now_ns;
     seq.target_gear = target;
     seq.engaged_gear = s.engaged_gear;
     seq.neutral = s.gear_neutral;
-    seq.w_e_rad_s = w_e_now_;
-    seq.w_l_rad_s = w_l_now_;
+    seq.w_e_rad_s = run_.w_e_now;
+    seq.w_l_rad_s = run_.w_l_now;
     seq.clutch_capacity_nm = s.clutch_capacity_nm;
     seq.T_driver_nm = s.T_driver_nm;
     seq.T_e_nm = s.T_e_nm;
@@ -410,10 +453,16 @@ void Tcu<Scalar>::control() {
     const Scalar held_capacity = sequencer_.outputs().clutch_capacity_nm;
     const bool was_in_drive = sequencer_.outputs().phase == ShiftPhase::drive;
     sequencer_.step(seq, observer_);
-    // LimpHome in Drive: hold what the clutch has; the launch logic needs feedback.
-    limp_capacity_nm_ = (mode == OperatingMode::limp_home && was_in_drive)
-                            ? held_capacity
-                            : sequencer_.outputs().clutch_capacity_nm;
+    // LimpHome in Drive: hold the clutch command it had when LimpHome began (the launch logic
+    // needs feedback). Latched then: re-reading the sequencer's output every step, as the
+    // sequencer keeps running, made the clutch follow the launch logic a step late.
+    if (mode == OperatingMode::limp_home && was_in_drive) {
+      if (!run_.limp_hold) run_.limp_capacity_nm = held_capacity;
+      run_.limp_hold = true;
+    } else {
+      run_.limp_hold = false;
+      run_.limp_capacity_nm = sequencer_.outputs().clutch_capacity_nm;
+    }
   }
   // The step's verdicts; the state the TCU keeps anyway is copied by diagnostics().
   diag_.mode = mode;
@@ -432,11 +481,11 @@ const TcuDiagnostics<Scalar>& Tcu<Scalar>::diagnostics() const {
   diag_.bus_off_events = static_cast<std::uint32_t>(bus_state_.bus_off_events());
   diag_.speed_plausibility = speed_plausibility_.verdict();
   diag_.clutch_tracking_fault = clutch_tracking_.faulty();
-  diag_.gear_actuator_timeout = gear_actuator_timeout_;
-  diag_.signals = signals_;
+  diag_.gear_actuator_timeout = run_.gear_actuator_timeout;
+  diag_.signals = run_.signals;
   diag_.estimates = observer_.estimates();
   diag_.sequencer = sequencer_.outputs();
-  diag_.clutch_position_target_pct = clutch_position_pct_;
+  diag_.clutch_position_target_pct = run_.clutch_position_pct;
   for (std::size_t k = 0; k < kRxMessageCount; ++k) {
     diag_.rx[k] = rx_[k].counters();
     diag_.rx_ok[k] = rx_[k].ok();
@@ -462,15 +511,15 @@ bool Tcu<Scalar>::emit(typename Message::template Physical<Scalar> physical, TxM
   // frame (CanFrame::same_content) and stay as the caller's buffer had them: clearing the
   // whole frame first cost a Cortex-M4F a memset, some 140 instructions a frame. pack writes
   // every payload byte.
-  frame.timestamp_ns = last_now_ns_;
+  frame.timestamp_ns = run_.last_now_ns;
   frame.id = Message::kFrameId;
   frame.flags = 0;
   frame.length = static_cast<std::uint8_t>(Message::kLengthBytes);
   // Saturation of an out-of-range value is the documented policy (codec_support.hpp).
   static_cast<void>(Message::pack(physical, frame.payload()));
   if constexpr (requires { Message::kE2eDataId; }) {
-    static_cast<void>(Message::e2e_protect(frame.payload(), tx_counter_[index]));
-    tx_counter_[index] = static_cast<std::uint8_t>((tx_counter_[index] + 1U) & 0x0FU);
+    static_cast<void>(Message::e2e_protect(frame.payload(), run_.tx_counter[index]));
+    run_.tx_counter[index] = static_cast<std::uint8_t>((run_.tx_counter[index] + 1U) & 0x0FU);
   }
   ++written;
   return true;
@@ -480,19 +529,20 @@ template <typename Scalar>
 std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> to_send) {
   std::array<bool, kTxMessageCount> due{};
   for (std::size_t k = 0; k < kTxMessageCount; ++k) {
-    if (now_ns < next_tx_ns_[k]) continue;
+    if (now_ns < run_.next_tx_ns[k]) continue;
     due[k] = true;
     const std::int64_t cycle_ns = static_cast<std::int64_t>(kTxCycleMs[k]) * kNsPerMs;
-    next_tx_ns_[k] += cycle_ns;
-    if (next_tx_ns_[k] <= now_ns) next_tx_ns_[k] = now_ns + cycle_ns;  // fell behind: no burst
+    run_.next_tx_ns[k] += cycle_ns;
+    if (run_.next_tx_ns[k] <= now_ns)
+      run_.next_tx_ns[k] = now_ns + cycle_ns;  // fell behind: no burst
   }
   const SequencerOutputs<Scalar>& q = sequencer_.outputs();
   const ObserverEstimates<Scalar>& e = observer_.estimates();
   const OperatingMode mode = diag_.mode;
   const bool active = mode != OperatingMode::init && mode != OperatingMode::safe_state;
-  const Scalar capacity = active ? finite_or_zero(limp_capacity_nm_) : Scalar{};
-  clutch_position_pct_ = interpolate(calibration_.clutch_curve_capacity_nm,
-                                     calibration_.clutch_curve_position_pct, capacity);
+  const Scalar capacity = active ? finite_or_zero(run_.limp_capacity_nm) : Scalar{};
+  run_.clutch_position_pct = interpolate(calibration_.clutch_curve_capacity_nm,
+                                         calibration_.clutch_curve_position_pct, capacity);
   std::size_t written = 0;
 
   if (due[static_cast<std::size_t>(TxMessage::clutch_command)]) {
@@ -506,9 +556,9 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
       m.ClutchControlMode = ModeValue::Position;
     }
     m.ClutchCapacityTarget_Nm = capacity;
-    m.ClutchPositionTarget_pct = clutch_position_pct_;
-    capacity_commanded_ = m.ClutchControlMode != ModeValue::Hold;
-    sent_capacity_nm_ = m.ClutchControlMode == ModeValue::Position ? capacity : Scalar{};
+    m.ClutchPositionTarget_pct = run_.clutch_position_pct;
+    run_.capacity_commanded = m.ClutchControlMode != ModeValue::Hold;
+    run_.sent_capacity_nm = m.ClutchControlMode == ModeValue::Position ? capacity : Scalar{};
     static_cast<void>(emit<can::TCU_ClutchCommand>(m, TxMessage::clutch_command, to_send, written));
   }
   if (due[static_cast<std::size_t>(TxMessage::gear_command)]) {
@@ -516,13 +566,14 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
     using Request = can::TCU_GearCommand::GearActuatorRequestValue;
     GearRequest request = active ? q.gear_request : GearRequest::hold;
     // Safety: the gear moves only against an open clutch, commanded and reported.
-    const bool clutch_open = !(calibration_.clutch_open_threshold_nm < capacity) &&
-                             signals_.clutch_capacity_nm < calibration_.clutch_open_threshold_nm;
+    const bool clutch_open =
+        !(calibration_.clutch_open_threshold_nm < capacity) &&
+        run_.signals.clutch_capacity_nm < calibration_.clutch_open_threshold_nm;
     if (!clutch_open) request = GearRequest::hold;
     m.GearActuatorRequest = request == GearRequest::engage      ? Request::Engage
                             : request == GearRequest::disengage ? Request::Disengage
                                                                 : Request::Hold;
-    const int gear = request == GearRequest::hold ? signals_.engaged_gear : q.gear_target;
+    const int gear = request == GearRequest::hold ? run_.signals.engaged_gear : q.gear_target;
     m.GearTarget = static_cast<can::TCU_GearCommand::GearTargetValue>(gear);
     m.SynchroForceLimit_pct = 100U;
     static_cast<void>(emit<can::TCU_GearCommand>(m, TxMessage::gear_command, to_send, written));
@@ -546,16 +597,17 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
   if (due[static_cast<std::size_t>(TxMessage::status)]) {
     can::TCU_Status::Physical<Scalar> m{};
     m.TcuOperatingMode = static_cast<can::TCU_Status::TcuOperatingModeValue>(mode);
-    m.GearCurrent = static_cast<can::TCU_Status::GearCurrentValue>(signals_.engaged_gear);
+    m.GearCurrent = static_cast<can::TCU_Status::GearCurrentValue>(run_.signals.engaged_gear);
     m.GearTarget = static_cast<can::TCU_Status::GearTargetValue>(
-        q.shift_in_progress ? q.to_gear : signals_.engaged_gear);
+        q.shift_in_progress ? q.to_gear : run_.signals.engaged_gear);
     m.ShiftPhase = static_cast<can::TCU_Status::ShiftPhaseValue>(q.phase);
     m.ShiftStrategy = static_cast<can::TCU_Status::ShiftStrategyValue>(calibration_.strategy);
     m.ShiftDirection = static_cast<can::TCU_Status::ShiftDirectionValue>(q.direction);
-    m.VehicleSpeed_kph = max_of(signals_.w_l_rad_s * calibration_.wheel_radius_m /
+    m.VehicleSpeed_kph = max_of(run_.signals.w_l_rad_s * calibration_.wheel_radius_m /
                                     calibration_.final_drive_ratio * from_double<Scalar>(3.6),
                                 Scalar{});
-    m.ClutchSlip_rpm = rad_s_to_rpm(finite_or_zero(signals_.w_e_rad_s - signals_.w_p_rad_s));
+    m.ClutchSlip_rpm =
+        rad_s_to_rpm(finite_or_zero(run_.signals.w_e_rad_s - run_.signals.w_p_rad_s));
     static_cast<void>(emit<can::TCU_Status>(m, TxMessage::status, to_send, written));
   }
   if (due[static_cast<std::size_t>(TxMessage::estimates1)]) {
@@ -571,7 +623,8 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
     m.ClutchTorqueEstimate_Nm = finite_or_zero(e.T_cl_nm);
     m.EngineTorqueBias_Nm = finite_or_zero(e.dT_e_nm);
     using State = can::TCU_Estimates2::ObserverStateValue;
-    m.ObserverState = !started_ ? State::NotReady : (e.valid ? State::Valid : State::Converging);
+    m.ObserverState =
+        !run_.started ? State::NotReady : (e.valid ? State::Valid : State::Converging);
     using Model = can::TCU_Estimates2::ObserverClutchModelValue;
     m.ObserverClutchModel = e.topology == ObserverTopology::locked     ? Model::Locked
                             : e.topology == ObserverTopology::slipping ? Model::Slipping
@@ -594,6 +647,7 @@ std::size_t Tcu<Scalar>::transmit(std::int64_t now_ns, std::span<hal::CanFrame> 
     m.FaultShiftTimeout = f.shift_timeout;
     m.FaultCalibration = f.calibration;
     m.FaultObserver = f.observer;
+    m.FaultStepTiming = f.step_timing;
     static_cast<void>(emit<can::TCU_Faults>(m, TxMessage::faults, to_send, written));
   }
   return written;

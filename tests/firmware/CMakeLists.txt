@@ -24,9 +24,14 @@ set_property(DIRECTORY PROPERTY LABELS unit firmware)
 add_executable(flyshift-test-firmware test_calibration.cpp test_rx_supervision.cpp)
 target_link_libraries(flyshift-test-firmware PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
 gtest_discover_tests(flyshift-test-firmware TEST_PREFIX "firmware.")
-# The numeric helpers, the shift sequencer (against a stub driveline model) and the engine
-# handshake, each unit on its own.
-target_sources(flyshift-test-firmware PRIVATE test_numeric.cpp test_sequencer.cpp test_engine_handshake.cpp)
+# The numeric helpers, the shift sequencer (against a stub driveline model) and its
+# transition table, the engine handshake, and the TCU's reactions stepped with frames.
+target_sources(flyshift-test-firmware PRIVATE test_numeric.cpp test_sequencer.cpp
+                                             test_shift_transitions.cpp test_engine_handshake.cpp
+                                             test_tcu_reactions.cpp)
+# The transition table's test reads the drawing in its header.
+target_compile_definitions(flyshift-test-firmware PRIVATE
+  FLYSHIFT_FIRMWARE_INCLUDE_DIR="${PROJECT_SOURCE_DIR}/firmware/include")
 
 # The controller's models: the shift scheduler's rules and limits, and the FAT observer against
 # trajectories integrated from the driveline equations (typed over double, float and Q40_24).

@@ -726,13 +726,11 @@ TYPED_TEST(FatObserverTest, ValidBecomesTrueAfterConvergenceAndNotBefore) {
   EXPECT_NEAR(first_valid_s, 1.0, 0.015);
 }
 
-// DISABLED: a firmware defect, left for the observer's owner. `valid` counts the steps since
-// start (time_since_start_s_ grows on every update() call), not the updates of the estimates:
-// when the output-speed samples begin late (the ABS module starts after the TCU; the TCU calls
-// update() every step from its start), the observer reports valid after its first update, with
-// the grade estimate at 4 % of the way to its value. Expected: valid only after the estimates
-// have had their second of updates.
-TYPED_TEST(FatObserverTest, DISABLED_ValidWaitsForUpdatesNotForStepsWithoutSamples) {
+// `valid` counts the time of the estimates' updates, not the steps since start: when the
+// output-speed samples begin late (the ABS module starts after the TCU; the TCU calls update()
+// every step from its start), the observer used to report valid after its first update, with
+// the grade estimate at 4 % of the way to its value.
+TYPED_TEST(FatObserverTest, ValidWaitsForUpdatesNotForStepsWithoutSamples) {
   FatObserver<TypeParam> observer;
   observer.configure(this->calibration_);
   ObserverInputs<TypeParam> in{};

@@ -3,7 +3,9 @@
 // generated codecs and E2E-protected (alive counter + CRC). The car cruises in second gear
 // at 2000 rpm, clutch locked, selector D; speeds are consistent (eq. 6), so the TCU goes to
 // Normal and stays there. `drop_engine_data_from_ms` makes ECU_EngineData stop from that
-// step on (the TCU then reports the loss).
+// step on (the TCU then reports the loss). The car can be set otherwise (speeds, gear, the
+// clutch's report), and `keep` and `tamper` drop or change single frames, for the tests of
+// the TCU's reactions.
 #pragma once
 
 #include <array>
@@ -23,16 +25,38 @@ class VehicleFrames {
   static constexpr double kAlphaS = 2.0;
 
   std::uint32_t drop_engine_data_from_ms = UINT32_MAX;
+  double engine_rpm = kEngineRpm;
+  double output_rpm = kEngineRpm / kGearRatio;
+  double primary_rpm = kEngineRpm;  // tau(gear) x output_rpm with a gear in
+  int gear = 2;
+  double clutch_capacity_nm = 400.0;
+  // Whether the frame of `id` due at step k is sent (nullptr: all are), and what is done to
+  // it after packing and protection (nullptr: nothing).
+  bool (*keep)(std::uint32_t id, std::uint32_t k) = nullptr;
+  void (*tamper)(hal::CanFrame& frame, std::uint32_t k) = nullptr;
 
   // Appends the frames due at step `k` (1-ms steps), in identifier order.
   void frames_at(std::uint32_t k, std::vector<hal::CanFrame>& out) {
     namespace can = flyshift::can;
-    const double output_rpm = kEngineRpm / kGearRatio;
+    const std::size_t first = out.size();
+    frames_due(k, out);
+    std::size_t kept = first;
+    for (std::size_t i = first; i < out.size(); ++i) {
+      if (keep != nullptr && !keep(out[i].id, k)) continue;
+      if (tamper != nullptr) tamper(out[i], k);
+      out[kept++] = out[i];
+    }
+    out.resize(kept);
+  }
+
+ private:
+  void frames_due(std::uint32_t k, std::vector<hal::CanFrame>& out) {
+    namespace can = flyshift::can;
     if (k % can::CLU_ClutchStatus::kCycleTime_ms == 0) {
       can::CLU_ClutchStatus::Physical<double> p{};
       p.ClutchActuatorState = can::CLU_ClutchStatus::ClutchActuatorStateValue::Holding;
       p.ClutchPosition_pct = 0.0;
-      p.ClutchCapacityMeasured_Nm = 400.0;
+      p.ClutchCapacityMeasured_Nm = clutch_capacity_nm;
       p.ClutchFaultCode = can::CLU_ClutchStatus::ClutchFaultCodeValue::None;
       emit<can::CLU_ClutchStatus>(p, counters_[0], out);
     }
@@ -41,7 +65,7 @@ class VehicleFrames {
       p.EngineRunning = true;
       p.EngineSpeedValid = true;
       p.EngineTorqueValid = true;
-      p.EngineSpeed_rpm = kEngineRpm;
+      p.EngineSpeed_rpm = engine_rpm;
       p.EngineTorqueActual_Nm = 60.0;
       p.EngineTorqueDriverDemand_Nm = 60.0;
       emit<can::ECU_EngineData>(p, counters_[1], out);
@@ -49,13 +73,14 @@ class VehicleFrames {
     if (k % can::SPD_PrimarySpeed::kCycleTime_ms == 0) {
       can::SPD_PrimarySpeed::Physical<double> p{};
       p.PrimarySpeedQuality = can::SPD_PrimarySpeed::PrimarySpeedQualityValue::Valid;
-      p.PrimaryShaftSpeed_rpm = kEngineRpm;
+      p.PrimaryShaftSpeed_rpm = primary_rpm;
       emit<can::SPD_PrimarySpeed>(p, counters_[2], out);
     }
     if (k % can::GEA_GearStatus::kCycleTime_ms == 0) {
       can::GEA_GearStatus::Physical<double> p{};
       p.GearActuatorState = can::GEA_GearStatus::GearActuatorStateValue::Holding;
-      p.GearEngaged = can::GEA_GearStatus::GearEngagedValue::Gear2;
+      p.GearEngaged = static_cast<can::GEA_GearStatus::GearEngagedValue>(gear);
+      p.GearNeutral = gear == 0;
       p.SelectorForkPosition_mm = 8.0;
       p.GearFaultCode = can::GEA_GearStatus::GearFaultCodeValue::None;
       emit<can::GEA_GearStatus>(p, counters_[3], out);
@@ -76,7 +101,7 @@ class VehicleFrames {
     if (k % can::SPD_FlywheelSpeed::kCycleTime_ms == 0) {
       can::SPD_FlywheelSpeed::Physical<double> p{};
       p.FlywheelSpeedQuality = can::SPD_FlywheelSpeed::FlywheelSpeedQualityValue::Valid;
-      p.FlywheelSpeed_rpm = kAlphaP * kEngineRpm - kAlphaS * output_rpm;  // eq. 6
+      p.FlywheelSpeed_rpm = kAlphaP * engine_rpm - kAlphaS * output_rpm;  // eq. 6
       emit<can::SPD_FlywheelSpeed>(p, counters_[6], out);
     }
     if (k % can::DRV_DriverControls::kCycleTime_ms == 0) {
@@ -86,7 +111,6 @@ class VehicleFrames {
     }
   }
 
- private:
   template <typename Message>
   static void emit(const typename Message::template Physical<double>& physical,
                    std::uint8_t& counter, std::vector<hal::CanFrame>& out) {

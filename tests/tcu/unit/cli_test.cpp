@@ -187,7 +187,10 @@ TEST_F(TcuCli, BadInputCatalogue) {
   const std::string missing = (dir_ / "absent.toml").string();
   const std::string garbage = write("garbage.toml", test_support::binary_garbage());
   const std::string wide = write("utf16.toml", test_support::utf16_le(shipped.substr(0, 400)));
-  const std::string truncated = write("truncated.toml", shipped.substr(0, shipped.size() / 2));
+  // Cut after the '=' of a key past the middle: a file cut at a line's end, or in a comment,
+  // is a valid (shorter) calibration, and where the middle falls moves with every key added.
+  const std::string truncated =
+      write("truncated.toml", shipped.substr(0, shipped.find('=', shipped.size() / 2) + 1));
   const std::string huge = write("huge.toml", "upshift_rpm = 1e300\n");
   const std::string not_a_number = write("nan.toml", "mass_kg = nan\n");
   const std::string negative = write("negative.toml", "mass_kg = -1200.0\n");

@@ -127,6 +127,11 @@ struct Calibration {
   Scalar clutch_engage_timeout_s = from_double<Scalar>(2.0);
   Scalar torque_restore_time_s = from_double<Scalar>(0.25);
   Scalar shift_timeout_s = from_double<Scalar>(4.0);
+  // An aborted shift recovers within this or the car is left in the safe state: the clutch
+  // has not reported open (stuck closed), or the feedback has not come back (a lost message
+  // that stays lost). Longer than a release and a short loss of feedback; a loss for longer
+  // needs the driver's attention (a key cycle), not a TCU that waits for ever.
+  Scalar abort_timeout_s = from_double<Scalar>(3.0);
   // The clutch engagement holds its command this long while the feedback is missing before
   // it aborts (a stall of a few message cycles; the clutch meanwhile slips under a capacity
   // the loop chose): 100 ms ~ 10 cycles of the 10-ms messages, 1-2 kJ in the clutch.
@@ -169,6 +174,11 @@ struct Calibration {
   // actuator is stuck or slow. Latched until reset.
   Scalar clutch_tracking_error_nm = from_double<Scalar>(40.0);
   Scalar clutch_tracking_time_s = from_double<Scalar>(0.1);
+  // The engine and output speeds are carried between their samples (5 and 10 ms) to the
+  // step's time with the rate of their last two samples, limited to this: above what the
+  // driveline can do (the free engine with the flywheel, 180 N m on 0.9 kg m^2: 200 rad/s^2),
+  // so that a glitched sample cannot throw the extrapolation far.
+  Scalar speed_rate_limit_rad_s2 = from_double<Scalar>(1000.0);
   // Park or Reverse selected above this speed is implausible (the last plausible selector
   // is kept).
   Scalar selector_plausible_kmh = from_double<Scalar>(5.0);

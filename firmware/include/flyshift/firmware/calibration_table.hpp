@@ -71,6 +71,7 @@ inline constexpr auto kCalibrationParameters = std::to_array<P<Scalar>>({
   P<Scalar>{"clutch_engage_timeout_s", "s", 0.1, 10.0, "phase timeout: clutch engagement", &Calibration<Scalar>::clutch_engage_timeout_s},
   P<Scalar>{"torque_restore_time_s", "s", 0.01, 5.0, "torque ramp back in", &Calibration<Scalar>::torque_restore_time_s},
   P<Scalar>{"shift_timeout_s", "s", 0.5, 20.0, "overall shift timer", &Calibration<Scalar>::shift_timeout_s},
+  P<Scalar>{"abort_timeout_s", "s", 0.2, 30.0, "abort: recovered by then, or the safe state", &Calibration<Scalar>::abort_timeout_s},
   P<Scalar>{"feedback_hold_s", "s", 0.0, 0.5, "clutch engagement held without feedback before it aborts", &Calibration<Scalar>::feedback_hold_s},
   P<Scalar>{"torque_cut_time_s", "s", 0.01, 2.0, "baseline torque ramp out", &Calibration<Scalar>::torque_cut_time_s},
   P<Scalar>{"engine_speed_gain_1_s", "1/s", 0.5, 100.0, "ratio-change engine speed loop", &Calibration<Scalar>::engine_speed_gain_1_s},
@@ -90,6 +91,7 @@ inline constexpr auto kCalibrationParameters = std::to_array<P<Scalar>>({
   P<Scalar>{"speed_plausibility_time_s", "s", 0.005, 2.0, "a speed sensor implausible after this", &Calibration<Scalar>::speed_plausibility_time_s},
   P<Scalar>{"clutch_tracking_error_nm", "N m", 5.0, 400.0, "clutch report vs model: stuck or slow beyond", &Calibration<Scalar>::clutch_tracking_error_nm},
   P<Scalar>{"clutch_tracking_time_s", "s", 0.01, 2.0, "clutch tracking error held this long", &Calibration<Scalar>::clutch_tracking_time_s},
+  P<Scalar>{"speed_rate_limit_rad_s2", "rad/s^2", 50.0, 20000.0, "speed extrapolation between samples: rate limit", &Calibration<Scalar>::speed_rate_limit_rad_s2},
   P<Scalar>{"selector_plausible_kmh", "km/h", 1.0, 50.0, "P or R above this speed is implausible", &Calibration<Scalar>::selector_plausible_kmh},
   P<Scalar>{"step_s", "s", 1e-4, 0.02, "control step", &Calibration<Scalar>::step_s},
 });

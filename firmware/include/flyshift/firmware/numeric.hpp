@@ -57,21 +57,36 @@ template <typename Scalar>
   return from_double<Scalar>(static_cast<double>(ns) * 1e-9);
 }
 
+// Seconds (a calibration value) as nanoseconds, rounded to the microsecond: the firmware keeps
+// its deadlines in the step's time base (int64 ns), which neither drifts nor saturates as a
+// sum of step_s would. To the microsecond, so that 0.06 s is 60 ms in every scalar (float
+// holds 0.0599999987, Q40_24 0.0600000024). For configuration only (a double multiply).
+template <typename Scalar>
+[[nodiscard]] inline std::int64_t nanoseconds_of(Scalar seconds) {
+  return static_cast<std::int64_t>(std::llround(to_double(seconds) * 1e6)) * 1000;
+}
+
 template <typename Scalar>
 [[nodiscard]] constexpr Scalar abs_of(Scalar value) {
   return value < Scalar{} ? -value : value;
 }
+// The limits are trusted (calibration, constants) and the value is not: each comparison is
+// written so that a NaN value (float and double; the fixed-point type has none) gives the
+// limit, never NaN. A NaN passed on here reached the clutch command, where a rate limiter
+// starting from NaN stays NaN for ever. For every other value the result is the plain
+// minimum, maximum or clamp (of equal arguments, the value).
 template <typename Scalar>
-[[nodiscard]] constexpr Scalar min_of(Scalar a, Scalar b) {
-  return b < a ? b : a;
+[[nodiscard]] constexpr Scalar min_of(Scalar value, Scalar limit) {
+  return value <= limit ? value : limit;
 }
 template <typename Scalar>
-[[nodiscard]] constexpr Scalar max_of(Scalar a, Scalar b) {
-  return a < b ? b : a;
+[[nodiscard]] constexpr Scalar max_of(Scalar value, Scalar limit) {
+  return limit <= value ? value : limit;
 }
 template <typename Scalar>
 [[nodiscard]] constexpr Scalar clamp_of(Scalar value, Scalar low, Scalar high) {
-  return value < low ? low : (high < value ? high : value);
+  if (!(low <= value)) return low;  // below, or NaN
+  return value <= high ? value : high;
 }
 // Square root: std::sqrt for floating point, the type's own (found by ADL) otherwise.
 template <typename Scalar>
@@ -82,7 +97,8 @@ template <typename Scalar>
     return sqrt(value);
   }
 }
-// Moves `value` towards `target` by at most `step` (a rate limiter's one step).
+// Moves `value` towards `target` by at most `step` (a rate limiter's one step). A NaN value or
+// step lands on the target (through min_of / max_of), so a rate limiter recovers.
 template <typename Scalar>
 [[nodiscard]] constexpr Scalar step_towards(Scalar value, Scalar target, Scalar step) {
   if (value < target) return min_of(value + step, target);

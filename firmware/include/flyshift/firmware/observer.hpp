@@ -39,6 +39,7 @@
 #include <cstdint>
 
 #include "flyshift/firmware/calibration.hpp"
+#include "flyshift/firmware/driveline_model.hpp"
 #include "flyshift/firmware/numeric.hpp"
 
 namespace flyshift::firmware {
@@ -72,10 +73,18 @@ struct ObserverEstimates {
   Scalar w_e_dot_rad_s2{};
   ObserverTopology topology = ObserverTopology::locked;
   bool valid = false;  // has converged since start
+  // An estimate beyond what the car can be (a grade steeper than vertical, an engine-torque
+  // bias beyond the engine's range, a clutch correction beyond twice its capacity) or not
+  // finite: the model no longer describes the car (ObserverDivergence, reported).
+  bool diverged = false;
 };
 
+// Final and never deleted through DrivelineModel (whose destructor is protected): a public
+// non-virtual destructor, so that no deleting destructor (and with it operator delete) is
+// emitted into a heap-free image.
 template <typename Scalar>
-class FatObserver {
+class FatObserver final  // NOLINT(cppcoreguidelines-virtual-class-destructor)
+    : public DrivelineModel<Scalar> {
  public:
   void configure(const Calibration<Scalar>& calibration);
   void reset();
@@ -87,21 +96,19 @@ class FatObserver {
 
   // Known part of the road load (rolling + air, eq. 1) at a secondary-shaft speed.
   [[nodiscard]] Scalar known_road_load_nm(Scalar w_l_rad_s) const;
+  // DrivelineModel: the sequencer's view of the driveline, from the estimates so far.
   // Predicted secondary-shaft and engine accelerations with the clutch transmitting T_cl
   // (slipping or open, gear `gear` engaged or neutral): used to time the clutch closing.
   void predict_slipping(Scalar w_e, Scalar w_l, Scalar T_e, Scalar T_cl, int gear, Scalar& w_e_dot,
-                        Scalar& w_l_dot) const;
-  // The slip's rate s' = w_e' - tau w_l' with the clutch slipping in gear `gear`, as
-  // rate_without_clutch + rate_per_nm T_cl: M w' = b is linear in T_cl, and its sensitivity
-  // (eqs. 11-20) is a constant of the gear, tabulated. Used to time and close the clutch.
-  struct SlipDynamics {
-    Scalar rate_without_clutch_rad_s2{};
-    Scalar rate_per_nm{};  // < 0: clutch torque reduces the slip
-  };
-  [[nodiscard]] SlipDynamics slip_dynamics(Scalar w_e, Scalar w_l, Scalar T_e, int gear) const;
-  [[nodiscard]] Scalar gear_ratio(int gear) const {
+                        Scalar& w_l_dot) const override;
+  // The slip's rate with the clutch slipping in gear `gear`; its sensitivity to the clutch
+  // torque (eqs. 11-20) is a constant of the gear, tabulated. Used to time and close the clutch.
+  [[nodiscard]] SlipDynamics<Scalar> slip_dynamics(Scalar w_e, Scalar w_l, Scalar T_e,
+                                                   int gear) const override;
+  [[nodiscard]] Scalar gear_ratio(int gear) const override {
     return gear >= 1 && gear <= kGearCount ? ratios_[static_cast<std::size_t>(gear - 1)] : Scalar{};
   }
+  [[nodiscard]] Scalar clutch_torque_estimate_nm() const override { return estimates_.T_cl_nm; }
 
  private:
   [[nodiscard]] Scalar spin_loss_nm(Scalar w_f) const { return k_f_ * w_f * abs_of(w_f); }
@@ -136,7 +143,11 @@ class FatObserver {
   Scalar last_w_e_{};
   Scalar last_w_l_{};
   bool have_last_ = false;
-  Scalar time_since_start_s_{};
+  Scalar time_since_start_s_{};  // saturated just past the 1 s it is compared with
+  // The bounds of `diverged` (configure).
+  Scalar grade_torque_limit_nm_{};
+  Scalar engine_bias_limit_nm_{};
+  Scalar clutch_correction_limit_nm_{};
 };
 
 }  // namespace flyshift::firmware

@@ -52,7 +52,10 @@ struct RxCounters {
 
 class RxSupervisor {
  public:
+  // A fresh supervisor: counters, alive-counter reference and timestamps too (a supervisor
+  // reconfigured after a restart must judge the first frame as a new one would).
   constexpr void configure(std::uint32_t cycle_time_ms, bool e2e_protected) {
+    *this = RxSupervisor{};
     timeout_ns_ = kTimeoutCycles * static_cast<std::int64_t>(cycle_time_ms) * 1'000'000;
     protected_ = e2e_protected;
     reset(0);
@@ -76,6 +79,10 @@ class RxSupervisor {
     RxVerdict verdict = judge<Message>(frame, now_ns);
     if (verdict == RxVerdict::accepted && !in_range) verdict = RxVerdict::out_of_range;
     count(verdict);
+    if (verdict == RxVerdict::bad_crc || verdict == RxVerdict::wrong_sequence) {
+      e2e_error_seen_ = true;
+      last_e2e_error_ns_ = now_ns;
+    }
     if (verdict == RxVerdict::accepted) {
       received_once_ = true;
       fresh_ = true;
@@ -105,6 +112,12 @@ class RxSupervisor {
   [[nodiscard]] constexpr bool fresh() const { return fresh_; }
   [[nodiscard]] constexpr std::int64_t last_accepted_ns() const { return last_ns_; }
   [[nodiscard]] constexpr const RxCounters& counters() const { return counters_; }
+  // An E2E rejection (bad CRC, wrong sequence) within the last timeout (three cycles): recent
+  // enough to be the reason the message is missing. The lifetime counters are not: one bad
+  // frame after start-up said so for ever.
+  [[nodiscard]] constexpr bool recent_e2e_error(std::int64_t now_ns) const {
+    return e2e_error_seen_ && now_ns - last_e2e_error_ns_ <= timeout_ns_;
+  }
 
  private:
   template <typename Message>
@@ -180,6 +193,8 @@ class RxSupervisor {
   std::int64_t last_ns_ = 0;
   std::int64_t last_frame_ns_ = 0;  // timestamp of the last accepted frame (0: none known)
   std::int64_t deadline_ns_ = 0;    // timed out after this (reset and each accepted frame)
+  std::int64_t last_e2e_error_ns_ = 0;
+  bool e2e_error_seen_ = false;
   bool protected_ = true;
   bool received_once_ = false;
   bool timed_out_ = false;

@@ -31,6 +31,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "flyshift/can/flyshift.hpp"
+
 namespace flyshift::firmware {
 
 enum class OperatingMode : std::uint8_t {
@@ -40,6 +42,18 @@ enum class OperatingMode : std::uint8_t {
   limp_home = 3,
   safe_state = 4
 };
+
+// The values are the contract's (TCU_Status.TcuOperatingMode): sent as they are.
+static_assert(static_cast<unsigned>(OperatingMode::init) ==
+              static_cast<unsigned>(can::TCU_Status::TcuOperatingModeValue::Init));
+static_assert(static_cast<unsigned>(OperatingMode::normal) ==
+              static_cast<unsigned>(can::TCU_Status::TcuOperatingModeValue::Normal));
+static_assert(static_cast<unsigned>(OperatingMode::degraded) ==
+              static_cast<unsigned>(can::TCU_Status::TcuOperatingModeValue::Degraded));
+static_assert(static_cast<unsigned>(OperatingMode::limp_home) ==
+              static_cast<unsigned>(can::TCU_Status::TcuOperatingModeValue::LimpHome));
+static_assert(static_cast<unsigned>(OperatingMode::safe_state) ==
+              static_cast<unsigned>(can::TCU_Status::TcuOperatingModeValue::SafeState));
 
 // The DBC's value-table names (TCU_Status.TcuOperatingMode).
 [[nodiscard]] constexpr const char* operating_mode_name(OperatingMode mode) {
@@ -70,6 +84,7 @@ struct FaultReport {
   bool shift_timeout = false;
   bool calibration = false;
   bool observer = false;
+  bool step_timing = false;
   std::uint16_t active_code = 0;  // the most severe present fault
   std::uint8_t count = 0;
 };
@@ -95,7 +110,8 @@ struct MonitorInputs {
   bool gear_fault = false;           // reported by the actuator, or a phase timeout below
   bool gear_engage_timeout = false;  // the gear did not leave or reach a gear in time
   bool observer_fault = false;
-  bool ecu_e2e_errors = false;  // recent E2E rejections (for the code only)
+  bool ecu_e2e_errors = false;     // recent E2E rejections (for the code only)
+  bool step_timing_fault = false;  // a step recently late or early by over half a period
 };
 
 struct MonitorOutputs {
@@ -126,14 +142,27 @@ enum FaultBit : unsigned {
   kDriverControlsLost,
   kSelectorImplausible,
   kObserverFault,
-  kFaultEntries,               // 19: the entries above are counted and coded
+  kStepTiming,
+  kFaultEntries,               // 20: the entries above are counted and coded
   kGearFault = kFaultEntries,  // any gear fault (the mode's condition)
   kEngineDegraded,
   kNotAllReceived,
 };
+using FaultCode = can::TCU_Faults::ActiveFaultCodeValue;  // the contract's codes
+[[nodiscard]] constexpr std::uint16_t code_of(FaultCode code) {
+  return static_cast<std::uint16_t>(code);
+}
 inline constexpr std::array<std::uint16_t, kFaultEntries> kFaultCodes = {
-    1538, 1537, 257,  513,  515,  769,  772,  771,  1026, 1028,
-    257,  258,  1537, 1025, 1027, 1028, 1281, 1281, 1539,
+    code_of(FaultCode::CalibrationInvalid),  code_of(FaultCode::ShiftTimeout),
+    code_of(FaultCode::EcuMessageLost),      code_of(FaultCode::ClutchMessageLost),
+    code_of(FaultCode::ClutchActuatorFault), code_of(FaultCode::GearMessageLost),
+    code_of(FaultCode::GearEngageTimeout),   code_of(FaultCode::GearActuatorFault),
+    code_of(FaultCode::OutputSpeedLost),     code_of(FaultCode::SpeedPlausibility),
+    code_of(FaultCode::EcuMessageLost),      code_of(FaultCode::EcuE2E),
+    code_of(FaultCode::ShiftTimeout),        code_of(FaultCode::PrimarySpeedLost),
+    code_of(FaultCode::FlywheelSpeedLost),   code_of(FaultCode::SpeedPlausibility),
+    code_of(FaultCode::DriverControlsLost),  code_of(FaultCode::DriverControlsLost),
+    code_of(FaultCode::ObserverDivergence),  code_of(FaultCode::StepTiming),
 };
 [[nodiscard]] constexpr std::uint32_t fault_bit(FaultBit bit, bool present) {
   return static_cast<std::uint32_t>(present) << static_cast<unsigned>(bit);
@@ -148,7 +177,8 @@ template <typename... Bits>
 // handful of instructions without branches or tables (it runs every step; a table of
 // {present, code} entries built and cleared each time cost a Cortex-M4F some 300
 // instructions).
-[[nodiscard]] constexpr MonitorOutputs evaluate_safety(const MonitorInputs& in) {
+[[nodiscard, gnu::always_inline]] constexpr MonitorOutputs evaluate_safety(
+    const MonitorInputs& in) {
   using namespace detail;  // the bit names, here only
   const std::uint32_t present =
       fault_bit(kCalibrationInvalid, !in.calibration_valid) |
@@ -167,8 +197,8 @@ template <typename... Bits>
       fault_bit(kSpeedsImplausible, !in.speeds_plausible) |
       fault_bit(kDriverControlsLost, !in.driver_controls_ok) |
       fault_bit(kSelectorImplausible, !in.selector_plausible) |
-      fault_bit(kObserverFault, in.observer_fault) | fault_bit(kGearFault, in.gear_fault) |
-      fault_bit(kEngineDegraded, in.engine_degraded) |
+      fault_bit(kObserverFault, in.observer_fault) | fault_bit(kStepTiming, in.step_timing_fault) |
+      fault_bit(kGearFault, in.gear_fault) | fault_bit(kEngineDegraded, in.engine_degraded) |
       fault_bit(kNotAllReceived, !in.all_received_once);
   const auto any = [present](std::uint32_t mask) { return (present & mask) != 0U; };
   // The first present entry gives the code; all present entries count.
@@ -204,6 +234,7 @@ template <typename... Bits>
           .shift_timeout = any(fault_mask(kShiftAborted)),
           .calibration = any(fault_mask(kCalibrationInvalid)),
           .observer = any(fault_mask(kObserverFault)),
+          .step_timing = any(fault_mask(kStepTiming)),
           .active_code = code,
           .count = static_cast<std::uint8_t>(std::popcount(entries)),
       },

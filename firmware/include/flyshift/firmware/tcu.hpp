@@ -118,48 +118,23 @@ class Tcu {
   [[nodiscard]] RxSupervisor& rx(RxMessage which) { return rx_[static_cast<std::size_t>(which)]; }
   // Received and not timed out, as of this step's supervision (rx_ok_bits_).
   [[nodiscard]] bool rx_ok(RxMessage which) const {
-    return (rx_ok_bits_ & (1U << static_cast<unsigned>(which))) != 0U;
+    return (run_.rx_ok_bits & (1U << static_cast<unsigned>(which))) != 0U;
   }
 
-  Calibration<Scalar> calibration_{};
-  bool calibration_valid_ = false;
-  bool started_ = false;
-  FatObserver<Scalar> observer_{};
-  ShiftScheduler<Scalar> scheduler_{};
-  ShiftSequencer<Scalar> sequencer_{};
-  std::array<RxSupervisor, kRxMessageCount> rx_{};
-  // Bit k: rx_[k].ok() after this step's supervision; one word for the many questions the
-  // monitor and the conditioning ask (ok() was not inlined at -Os).
-  std::uint32_t rx_ok_bits_ = 0;
-  bool all_received_once_ = false;
-  VehicleSignals<Scalar> signals_{};
-  // The counters and the step's verdicts are kept here as they happen; the rest is filled in
-  // by diagnostics() (hence mutable).
-  mutable TcuDiagnostics<Scalar> diag_{};
-  std::array<std::int64_t, kTxMessageCount> next_tx_ns_{};
-  std::array<std::uint8_t, kTxMessageCount> tx_counter_{};
-  std::int64_t period_ns_ = 0;  // calibration_.step_s, in ns (configure)
-  std::int64_t last_now_ns_ = 0;
-  std::int64_t last_output_sample_ns_ = 0;
-  bool have_output_sample_ = false;
-  bool paddle_up_before_ = false;
-  bool paddle_down_before_ = false;
-  Selector selector_{Selector::unknown};
-  SpeedPlausibility<Scalar> speed_plausibility_{};
-  ClutchTracking<Scalar> clutch_tracking_{};
-  hal::BusStateTracker bus_state_{};
-  bool gear_actuator_timeout_ = false;
-  bool resumed_ = false;  // the sequencer has taken over the car as reported
   // Engine (5 ms) and output (10 ms) speeds come at different times: each is carried to the
   // step's time with the rate of its last two samples, so the kinematics (eq. 6) and the
-  // slip see one instant.
+  // slip see one instant. The rate is limited to what the driveline can do, and a sample is
+  // carried at most two of its cycles (then the supervision reports the loss).
   struct SampledSpeed {
     Scalar value{};
     Scalar rate{};
     std::int64_t time_ns = 0;
     bool have = false;
-    void sample(Scalar w, std::int64_t now_ns) {
-      if (have && now_ns > time_ns) rate = (w - value) / seconds_from_ns<Scalar>(now_ns - time_ns);
+    void sample(Scalar w, std::int64_t now_ns, Scalar rate_limit) {
+      if (have && now_ns > time_ns) {
+        rate = clamp_of((w - value) / seconds_from_ns<Scalar>(now_ns - time_ns), -rate_limit,
+                        rate_limit);
+      }
       value = w;
       time_ns = now_ns;
       have = true;
@@ -168,20 +143,63 @@ class Tcu {
       return value + rate * seconds_from_ns<Scalar>(now_ns - time_ns);
     }
   };
-  SampledSpeed w_e_sampled_{};
-  SampledSpeed w_l_sampled_{};
-  // The clutch capacity between the actuator's 5-ms reports: the commands sent, through the
-  // actuator's slew limit and lag, plus the offset the last report showed.
-  Scalar sent_capacity_nm_{};
-  bool capacity_commanded_ = false;  // a Position/Open command has gone out (not Hold)
-  Scalar actuator_setpoint_nm_{};
-  Scalar actuator_model_nm_{};
-  Scalar actuator_offset_nm_{};
-  Scalar w_e_now_{};
-  Scalar w_l_now_{};
-  Scalar capacity_now_{};
-  Scalar limp_capacity_nm_{};
-  Scalar clutch_position_pct_{};
+
+  // Everything else a step changes, in one struct: configure() resets it with one assignment,
+  // so a reconfigured TCU is a fresh one (members reset one by one were forgotten).
+  struct Run {
+    bool started = false;
+    // Bit k: rx_[k].ok() after this step's supervision; one word for the many questions the
+    // monitor and the conditioning ask (ok() was not inlined at -Os).
+    std::uint32_t rx_ok_bits = 0;
+    bool all_received_once = false;
+    VehicleSignals<Scalar> signals{};
+    std::array<std::int64_t, kTxMessageCount> next_tx_ns{};
+    std::array<std::uint8_t, kTxMessageCount> tx_counter{};
+    std::int64_t last_now_ns = 0;
+    std::int64_t last_output_sample_ns = 0;
+    bool have_output_sample = false;
+    bool paddle_up_before = false;
+    bool paddle_down_before = false;
+    Selector selector{Selector::unknown};
+    bool gear_actuator_timeout = false;
+    bool resumed = false;  // the sequencer has taken over the car as reported
+    SampledSpeed w_e_sampled{};
+    SampledSpeed w_l_sampled{};
+    // The clutch capacity between the actuator's 5-ms reports: the commands sent, through
+    // the actuator's slew limit and lag, plus the offset the last report showed.
+    Scalar sent_capacity_nm{};
+    bool capacity_commanded = false;  // a Position/Open command has gone out (not Hold)
+    Scalar actuator_setpoint_nm{};
+    Scalar actuator_model_nm{};
+    Scalar actuator_offset_nm{};
+    Scalar w_e_now{};
+    Scalar w_l_now{};
+    Scalar capacity_now{};
+    // The clutch command as the output guard lets it out; in LimpHome in Drive the command
+    // held since LimpHome began (limp_hold).
+    Scalar limp_capacity_nm{};
+    bool limp_hold = false;
+    Scalar clutch_position_pct{};
+    std::int64_t timing_fault_until_ns = 0;  // StepTiming reported until then
+  };
+  // First the members the step reads most, within a Cortex-M4F's short load offsets (VLDR
+  // reaches 1020 bytes from the object's address).
+  Run run_{};
+  // What configure() sets and nothing else changes.
+  Calibration<Scalar> calibration_{};
+  bool calibration_valid_ = false;
+  std::int64_t period_ns_ = 0;  // calibration_.step_s, in ns
+  // The units, each with its own state, reset by its configure().
+  FatObserver<Scalar> observer_{};
+  ShiftScheduler<Scalar> scheduler_{};
+  ShiftSequencer<Scalar> sequencer_{};
+  std::array<RxSupervisor, kRxMessageCount> rx_{};
+  SpeedPlausibility<Scalar> speed_plausibility_{};
+  ClutchTracking<Scalar> clutch_tracking_{};
+  hal::BusStateTracker bus_state_{};
+  // The counters and the step's verdicts are kept here as they happen; the rest is filled in
+  // by diagnostics() (hence mutable).
+  mutable TcuDiagnostics<Scalar> diag_{};
 };
 
 }  // namespace flyshift::firmware

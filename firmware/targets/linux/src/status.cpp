@@ -20,6 +20,8 @@ const char* shift_phase_name(firmware::ShiftPhase phase) {
       return "TorqueRestore";
     case firmware::ShiftPhase::abort:
       return "Abort";
+    case firmware::ShiftPhase::safe_state:
+      return "SafeState";
   }
   return "?";
 }
@@ -29,7 +31,7 @@ const char* fault_code_name(std::uint16_t code) {
     std::uint16_t code;
     const char* name;
   };
-  static constexpr std::array<Entry, 18> kNames{{
+  static constexpr std::array<Entry, 19> kNames{{
       {0, "None"},
       {257, "EcuMessageLost"},
       {258, "EcuE2E"},
@@ -48,6 +50,7 @@ const char* fault_code_name(std::uint16_t code) {
       {1537, "ShiftTimeout"},
       {1538, "CalibrationInvalid"},
       {1539, "ObserverDivergence"},
+      {1540, "StepTiming"},
   }};
   for (const Entry& entry : kNames) {
     if (entry.code == code) return entry.name;

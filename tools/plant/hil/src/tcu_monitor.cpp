@@ -53,9 +53,9 @@ std::string_view mode_name(int mode) {
 }
 
 std::string_view phase_name(int phase) {
-  constexpr std::array<std::string_view, 8> kNames{"Drive",         "ClutchRelease", "Neutral",
+  constexpr std::array<std::string_view, 9> kNames{"Drive",         "ClutchRelease", "Neutral",
                                                    "GearEngage",    "RatioChange",   "ClutchEngage",
-                                                   "TorqueRestore", "Abort"};
+                                                   "TorqueRestore", "Abort",         "SafeState"};
   return phase >= 0 && phase < static_cast<int>(kNames.size())
              ? kNames[static_cast<std::size_t>(phase)]
              : "?";
@@ -100,6 +100,8 @@ std::string fault_code_name(int code) {
       return "CalibrationInvalid";
     case Code::ObserverDivergence:
       return "ObserverDivergence";
+    case Code::StepTiming:
+      return "StepTiming";
   }
   return "code " + std::to_string(code);
 }
@@ -170,7 +172,7 @@ bool TcuMonitor::observe(std::int64_t now_ns, const hal::CanFrame& frame) {
       const std::array<std::uint8_t, kFaultFlagNames.size()> flags{
           m.FaultEcuComms,    m.FaultClutchComms,    m.FaultGearComms,    m.FaultSpeedSensors,
           m.FaultDriverComms, m.FaultClutchActuator, m.FaultGearActuator, m.FaultShiftTimeout,
-          m.FaultCalibration, m.FaultObserver};
+          m.FaultCalibration, m.FaultObserver,       m.FaultStepTiming};
       s.fault_flags = 0;
       for (std::size_t k = 0; k < flags.size(); ++k) {
         if (flags[k] == 0U) continue;

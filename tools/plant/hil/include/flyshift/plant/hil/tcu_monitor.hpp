@@ -58,10 +58,10 @@ struct TcuWireState {
   double engine_request_nm = 0.0;
 };
 
-inline constexpr std::array<std::string_view, 10> kFaultFlagNames{
+inline constexpr std::array<std::string_view, 11> kFaultFlagNames{
     "FaultEcuComms",    "FaultClutchComms",    "FaultGearComms",    "FaultSpeedSensors",
     "FaultDriverComms", "FaultClutchActuator", "FaultGearActuator", "FaultShiftTimeout",
-    "FaultCalibration", "FaultObserver"};
+    "FaultCalibration", "FaultObserver",       "FaultStepTiming"};
 
 // DBC value-table names (TCU_Status, TCU_Faults); "?" for values outside the table.
 [[nodiscard]] std::string_view mode_name(int mode);
