@@ -38,3 +38,5 @@ target_compile_definitions(flyshift-test-firmware PRIVATE
 add_executable(flyshift-test-firmware-models test_scheduler.cpp test_observer.cpp)
 target_link_libraries(flyshift-test-firmware-models PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
 gtest_discover_tests(flyshift-test-firmware-models TEST_PREFIX "firmware.")
+# The safety monitor's reaction table, speed plausibility and clutch tracking, as specifications.
+target_sources(flyshift-test-firmware-models PRIVATE test_safety_monitor.cpp test_speed_plausibility.cpp test_clutch_tracking.cpp)
