@@ -43,6 +43,8 @@ void ShiftSequencer<Scalar>::configure(const Calibration<Scalar>& calibration) {
       .feedback_hold_ns = nanoseconds_of(calibration.feedback_hold_s),
   };
   handshake_.configure(calibration);
+  launch_.configure(calibration);
+  speed_control_.gain_1_s = calibration.engine_speed_gain_1_s;
   reset(0);
 }
 
@@ -59,7 +61,7 @@ void ShiftSequencer<Scalar>::reset(int engaged_gear) {
   entry_pending_ = false;
   since_shift_s_ = c_.min_time_between_shifts_s;
   aborts_in_shift_ = 0;
-  locked_ = false;
+  launch_.set_locked(false);
   request_nm_ = Scalar{};
   restore_from_nm_ = Scalar{};
 }
@@ -73,7 +75,7 @@ void ShiftSequencer<Scalar>::enter_safe_state(TransitionCause cause) {
   out_.shift_in_progress = false;
   out_.lockup_commanded = false;
   handshake_.reset();
-  locked_ = false;
+  launch_.set_locked(false);
   if (out_.phase != ShiftPhase::safe_state) transition(ShiftPhase::safe_state, cause);
 }
 
@@ -288,7 +290,7 @@ void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
   const Scalar engine_rpm = in.w_e_rad_s / from_double<Scalar>(kRadSPerRpm);
   if (!in.drive_selected) {
     // Neutral selected: open the clutch, then take the gear out.
-    locked_ = false;
+    launch_.set_locked(false);
     set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
     if (clutch_reported_open(in) && out_.clutch_open && in.engaged_gear != 0) {
       out_.gear_request = GearRequest::disengage;
@@ -299,7 +301,7 @@ void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
   if (in.engaged_gear == 0) {
     // Drive selected in neutral: engage the scheduler's gear (first at a standstill) with
     // the clutch open.
-    locked_ = false;
+    launch_.set_locked(false);
     set_capacity(ramp(out_.clutch_capacity_nm, Scalar{}, c_.clutch_release_rate_nm_s));
     if (clutch_reported_open(in) && out_.clutch_open) {
       out_.gear_request = GearRequest::engage;
@@ -308,11 +310,9 @@ void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
     return;
   }
   const Scalar slip = abs_of(slip_of(in, in.engaged_gear));
-  const Scalar lockup_slip = c_.lockup_slip_rpm * from_double<Scalar>(kRadSPerRpm);
-  if (locked_) {
-    if (engine_rpm < c_.stall_protect_rpm || from_double<Scalar>(4.0) * lockup_slip < slip) {
-      locked_ = false;  // stall protection, or the clutch broke away: launch logic
-    } else {
+  if (launch_.locked()) {
+    // Unless stall protection or a breakaway unlocks it (then the launch logic below).
+    if (launch_.stays_locked(engine_rpm, slip)) {
       set_capacity(
           ramp(out_.clutch_capacity_nm, c_.clutch_hold_capacity_nm, c_.clutch_apply_rate_nm_s));
       if (in.allow_shift && in.feedback_ok && in.target_gear >= 1 &&
@@ -331,10 +331,9 @@ void ShiftSequencer<Scalar>::step_drive(const SequencerInputs<Scalar>& in) {
     return;
   }
   // Launch: the clutch follows the engine speed, so the engine can neither stall nor race.
-  const Scalar launch = c_.launch_capacity_per_rpm * (engine_rpm - c_.launch_engage_rpm);
-  if (slip < lockup_slip && c_.stall_protect_rpm < engine_rpm) {
-    // Synchronous: lock (at start-up the clutch may already be closed).
-    locked_ = true;
+  const Scalar launch = launch_.capacity_nm(engine_rpm);
+  if (launch_.locks(engine_rpm, slip)) {
+    // Synchronous: locked (at start-up the clutch may already be closed).
     out_.lockup_commanded = !(c_.clutch_open_threshold_nm < in.clutch_capacity_nm);
     set_capacity(max_of(launch, max_of(out_.clutch_capacity_nm, in.clutch_capacity_nm)));
     return;
@@ -375,23 +374,8 @@ void ShiftSequencer<Scalar>::step_ratio_change(const SequencerInputs<Scalar>& in
   set_capacity(Scalar{});
   out_.gear_request = GearRequest::hold;
   out_.gear_target = out_.to_gear;
-  const Scalar tau = observer.gear_ratio(out_.to_gear);
-  const Scalar w_target = tau * in.w_l_rad_s;
-  // Engine speed loop: w_e' = tau w_l' + k (w_target - w_e). The model (T_cl = 0) gives
-  // w_e' linear in the engine torque; solve for the torque.
-  Scalar w_e_dot_0{};
-  Scalar w_l_dot_0{};
-  Scalar w_e_dot_1{};
-  Scalar w_l_dot_1{};
-  const Scalar one = from_double<Scalar>(1.0);
-  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, Scalar{}, Scalar{}, out_.to_gear, w_e_dot_0,
-                            w_l_dot_0);
-  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, one, Scalar{}, out_.to_gear, w_e_dot_1,
-                            w_l_dot_1);
-  const Scalar wanted_w_e_dot =
-      tau * w_l_dot_0 + c_.engine_speed_gain_1_s * (w_target - in.w_e_rad_s);
-  const Scalar per_nm = w_e_dot_1 - w_e_dot_0;
-  request_nm_ = Scalar{} < per_nm ? (wanted_w_e_dot - w_e_dot_0) / per_nm : in.T_driver_nm;
+  request_nm_ =
+      speed_control_.torque_nm(observer, in.w_e_rad_s, in.w_l_rad_s, out_.to_gear, in.T_driver_nm);
   request_nm_ = clamp_of(request_nm_, c_.engine_request_min_nm, c_.engine_request_max_nm);
   want_engine(InterventionMode::set, request_nm_, true);
   // Close the clutch near the new gear's speed; on a timeout or a silent ECU the slip loop
@@ -410,44 +394,17 @@ template <typename Scalar>
 void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
                                               const DrivelineModel<Scalar>& observer,
                                               TransitionCause cause) {
-  slip_start_rad_s_ = slip_of(in, out_.to_gear);
-  engage_duration_s_ =
+  typename EngagementProfile<Scalar>::Plan plan{};
+  plan.slip_rad_s = slip_of(in, out_.to_gear);
+  plan.duration_s =
       c_.strategy == ShiftStrategy::comfort ? c_.comfort_engage_time_s : c_.engage_time_s;
-  // Time the closing with the observer's prediction: the profile's steepest slip rate
-  // (1.875 s0 / T at mid-way, see step_clutch_engage) must be reachable with about 70 % of
-  // the hold capacity.
-  const auto dynamics = observer.slip_dynamics(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, out_.to_gear);
-  const Scalar a = dynamics.rate_without_clutch_rad_s2;
-  const Scalar b = dynamics.rate_per_nm;
-  const Scalar sign =
-      slip_start_rad_s_ < Scalar{} ? from_double<Scalar>(-1.0) : from_double<Scalar>(1.0);
-  const Scalar usable = from_double<Scalar>(0.7) * c_.clutch_hold_capacity_nm;
-  const Scalar reachable_rate =
-      -(a + b * sign * usable) * sign;  // slip decay rate, > 0 if reachable
-  if (Scalar{} < reachable_rate) {
-    const Scalar needed = from_double<Scalar>(1.875) * abs_of(slip_start_rad_s_) / reachable_rate;
-    engage_duration_s_ = max_of(engage_duration_s_, min_of(needed, c_.clutch_engage_timeout_s));
-  }
-  // The profile starts at the slip's present rate, predicted with the present capacity (so
-  // the first command is the capacity the clutch has: no step), limited to twice the mean
-  // closing rate either way.
-  const Scalar abs_s0 = max_of(abs_of(slip_start_rad_s_), from_double<Scalar>(0.1));
-  const Scalar rate_now = a + b * sign * in.clutch_capacity_nm;
-  const Scalar limit = from_double<Scalar>(2.0) * abs_s0;
-  start_rate_term_rad_s_ = clamp_of(rate_now * engage_duration_s_, -limit, limit);
-  // It aims a little beyond synchronism, at -overshoot d, so that the slip crosses zero (the
-  // clutch locks only when it does) at the calibrated lock-up slip rate r. Near p = 1 the
-  // profile is 10 s_e q^3 (q = 1 - p, s_e = s0 + d + 0.4 v0 T, see step_clutch_engage), so it
-  // crosses where q^3 = d / (10 s_e), at the rate 30 s_e q^2 / T:
-  // d = 10 s_e (r T / (30 s_e))^(3/2), with s_e ~ s0 + 0.4 v0 T (d is a fraction of an rpm).
-  const Scalar r_lock = c_.lockup_slip_rate_rpm_s * from_double<Scalar>(kRadSPerRpm);
-  const Scalar s_e =
-      max_of(abs_of(slip_start_rad_s_ + from_double<Scalar>(0.4) * start_rate_term_rad_s_),
-             from_double<Scalar>(0.1));
-  const Scalar x = min_of(r_lock * engage_duration_s_ / (from_double<Scalar>(30.0) * s_e),
-                          from_double<Scalar>(0.5));
-  lockup_overshoot_rad_s_ = sign * from_double<Scalar>(10.0) * s_e * x * sqrt_of(x);
-  slip_error_integral_ = Scalar{};
+  plan.longest_duration_s = c_.clutch_engage_timeout_s;
+  // The steepest rate within about 70 % of the hold capacity: a margin for the model's error.
+  plan.usable_capacity_nm = from_double<Scalar>(0.7) * c_.clutch_hold_capacity_nm;
+  plan.capacity_now_nm = in.clutch_capacity_nm;
+  plan.lockup_slip_rate_rad_s2 = c_.lockup_slip_rate_rpm_s * from_double<Scalar>(kRadSPerRpm);
+  plan.dynamics = observer.slip_dynamics(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, out_.to_gear);
+  engagement_.begin(plan);
   restore_from_nm_ = handshake_.state() == HandshakeState::active ? request_nm_ : in.T_driver_nm;
   transition(ShiftPhase::clutch_engage, cause);
 }
@@ -457,46 +414,12 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
                                                 const DrivelineModel<Scalar>& observer) {
   out_.gear_request = GearRequest::hold;
   out_.gear_target = out_.to_gear;
-  const Scalar one = from_double<Scalar>(1.0);
   const Scalar phase_time = phase_time_s();
-  const Scalar progress = clamp_of(phase_time / engage_duration_s_, Scalar{}, one);
-  // A quintic from the slip s0 and its rate v0 at the start to -overshoot d at rest:
-  // s(p) = -d + (s0 + d) h(p) + v0 T g(p), with h(p) = 1 - p^3 (10 - 15 p + 6 p^2) and
-  // g(p) = p (1 + 3 p) (1 - p)^3. The first derivative starts at v0 (the clutch torque
-  // continues from what it was, no step) with zero curvature, and first and second
-  // derivatives vanish at the end: the clutch torque settles on the locking torque with zero
-  // slope, and the slip's derivative vanishes with the slip (lock-up without lurch; a zero
-  // end slope also leaves nothing for the actuator's lag to smear). The small overshoot makes
-  // the slip cross zero, at the calibrated rate, so the clutch locks.
-  const Scalar span = slip_start_rad_s_ + lockup_overshoot_rad_s_;
-  const Scalar v0T = start_rate_term_rad_s_;
-  const Scalar p2 = progress * progress;
-  const Scalar q = one - progress;
-  const Scalar h = one - p2 * progress *
-                             (from_double<Scalar>(10.0) - from_double<Scalar>(15.0) * progress +
-                              from_double<Scalar>(6.0) * p2);
-  const Scalar g = progress * (one + from_double<Scalar>(3.0) * progress) * q * q * q;
-  const Scalar s_ref = span * h + v0T * g - lockup_overshoot_rad_s_;
-  // The rate is read one actuator time constant ahead: the capacity lags its command by
-  // that much, so the command leads the profile and the clutch delivers it on time.
-  // h' = -30 p^2 (1 - p)^2, g' = (1 - p)^2 (1 + 2 p - 15 p^2).
-  const Scalar ahead = clamp_of(
-      (phase_time + c_.clutch_actuator_time_constant_s) / engage_duration_s_, Scalar{}, one);
-  const Scalar q_ahead = one - ahead;
-  const Scalar h_dot = -from_double<Scalar>(30.0) * ahead * ahead * q_ahead * q_ahead;
-  const Scalar g_dot =
-      q_ahead * q_ahead *
-      (one + from_double<Scalar>(2.0) * ahead - from_double<Scalar>(15.0) * ahead * ahead);
-  const Scalar s_ref_dot = (span * h_dot + v0T * g_dot) / engage_duration_s_;
+  const auto reference = engagement_.reference(phase_time, c_.clutch_actuator_time_constant_s);
+  const Scalar progress = reference.progress;
   const Scalar slip = slip_of(in, out_.to_gear);
-  // PI on the slip: the model behind the feed-forward (the observer's prediction) is off by a
-  // few rad/s^2, which a proportional loop alone turns into a standing slip offset that never
-  // reaches synchronism. Integral gain k^2 / 4: the error dynamics' two poles at -k / 2.
-  const Scalar slip_error = s_ref - slip;
-  slip_error_integral_ += slip_error * c_.step_s;
   const Scalar wanted_slip_dot =
-      s_ref_dot + c_.slip_gain_1_s * slip_error +
-      from_double<Scalar>(0.25) * c_.slip_gain_1_s * c_.slip_gain_1_s * slip_error_integral_;
+      engagement_.wanted_slip_rate(reference, slip, c_.slip_gain_1_s, c_.step_s);
   // The engine: the speed-control strategies hand the torque back to the driver over the
   // engagement; max_power never took it.
   if (intervening()) {
@@ -512,7 +435,7 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   // is noise: the direction is then the one the engagement started with.
   const Scalar sync_slip = c_.synchronised_slip_rpm * from_double<Scalar>(kRadSPerRpm);
   const bool synchronised = abs_of(slip) < sync_slip;
-  const Scalar direction = synchronised ? slip_start_rad_s_ : slip;
+  const Scalar direction = synchronised ? engagement_.slip_start_rad_s() : slip;
   const Scalar capacity = direction < Scalar{} ? -T_cl : T_cl;
   set_capacity(max_of(capacity, Scalar{}));
   const Scalar lockup_slip = c_.lockup_slip_rpm * from_double<Scalar>(kRadSPerRpm);
@@ -525,7 +448,7 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
   // profile (3 / slip_gain) is locked from further out, still below lockup_slip.
   const Scalar T_lock = b < Scalar{} ? -a / b : out_.clutch_capacity_nm;
   const bool settled_late =
-      engage_duration_s_ + from_double<Scalar>(3.0) / c_.slip_gain_1_s < phase_time;
+      engagement_.duration_s() + from_double<Scalar>(3.0) / c_.slip_gain_1_s < phase_time;
   // Synchronism is a lock only with the capacity to hold it: an open clutch that the engine
   // sweeps through zero slip (a down shift's speed control) is not locked.
   const bool can_hold = !(in.clutch_capacity_nm < abs_of(T_lock));
@@ -558,7 +481,7 @@ void ShiftSequencer<Scalar>::step_torque_restore(const SequencerInputs<Scalar>& 
   const bool capacity_done = !(out_.clutch_capacity_nm < c_.clutch_hold_capacity_nm);
   if ((capacity_done && !(progress < from_double<Scalar>(1.0))) ||
       phase_elapsed_ns() > timeouts_.torque_restore_ns) {
-    locked_ = true;
+    launch_.set_locked(true);
     out_.shift_in_progress = false;
     out_.direction = ShiftDirection::none;
     since_shift_s_ = Scalar{};
@@ -630,7 +553,7 @@ void ShiftSequencer<Scalar>::resume(int engaged_gear, Scalar clutch_capacity_nm,
   reset(engaged_gear);
   out_.clutch_capacity_nm = clamp_of(clutch_capacity_nm, Scalar{}, c_.clutch_hold_capacity_nm);
   out_.clutch_open = !(Scalar{} < out_.clutch_capacity_nm);
-  locked_ = locked;
+  launch_.set_locked(locked);
   if (engaged_gear != 0 && !locked && c_.clutch_open_threshold_nm < out_.clutch_capacity_nm) {
     out_.shift_in_progress = true;
     aborts_in_shift_ = 1;  // the reset was the first upset of this "shift"

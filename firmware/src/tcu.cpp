@@ -519,7 +519,7 @@ bool Tcu<Scalar>::emit(typename Message::template Physical<Scalar> physical, TxM
   static_cast<void>(Message::pack(physical, frame.payload()));
   if constexpr (requires { Message::kE2eDataId; }) {
     static_cast<void>(Message::e2e_protect(frame.payload(), run_.tx_counter[index]));
-    run_.tx_counter[index] = static_cast<std::uint8_t>((run_.tx_counter[index] + 1U) & 0x0FU);
+    run_.tx_counter[index] = can::next_alive_counter(run_.tx_counter[index]);
   }
   ++written;
   return true;

@@ -180,13 +180,10 @@ TYPED_TEST(ClutchTrackingTest, DefaultTimeAtTheReportCycle) {
   EXPECT_TRUE(this->reports(kT0Ns + 100 * kMs, kT0Ns + 106 * kMs, kApart_nm));
 }
 
-// DISABLED: 0.1 s is 100 ms only in double. ClutchTracking::configure converts the time with
-// llround(to_double(time) * 1e9): float holds 0.100000001 s (100'000'001 ns), Q40_24
-// 0.100000024 s (100'000'024 ns), so the report exactly 100 ms after the first one apart is not
-// yet a fault and the fault comes a whole report (5 ms) later than in double. numeric.hpp's
-// nanoseconds_of (rounded to the microsecond "so that 0.06 s is 60 ms in every scalar"), which
-// the sequencer's timeouts use, would give 100 ms in all three.
-TYPED_TEST(ClutchTrackingTest, DISABLED_DefaultTimeIsHundredMillisecondsInEveryScalar) {
+// 0.1 s is 100 ms in every scalar (the time converted to whole microseconds, nanoseconds_of):
+// float holds 0.100000001 s and Q40_24 0.100000024 s, and a conversion to the nanosecond made
+// the fault come a whole report (5 ms) later than in double.
+TYPED_TEST(ClutchTrackingTest, DefaultTimeIsHundredMillisecondsInEveryScalar) {
   EXPECT_FALSE(this->reports(kT0Ns, kT0Ns + 100 * kMs, kApart_nm));
   EXPECT_TRUE(this->report(kT0Ns + 100 * kMs, kApart_nm));
 }

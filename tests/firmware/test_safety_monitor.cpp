@@ -415,14 +415,9 @@ TEST(SafetyMonitor, GearPhaseTimeoutIsOneGearFaultEntryWithItsOwnCode) {
                 "clutch fault and gear engage timeout");
 }
 
-// DISABLED: a robustness demand the monitor does not meet. gear_engage_timeout without
-// gear_fault is coded (GearEngageTimeout, count 1) but the mode stays Normal and the
-// gear_actuator flag stays off, because the mode and the flag test gear_fault only
-// (safety_monitor.hpp: kGearFault in the LimpHome mask and in .gear_actuator). TCU_Faults would
-// then report a gear fault while TCU_Status says Normal. tcu.cpp never gives this input (it
-// sets gear_fault whenever it sets the timeout), so it is a contract on the caller, not a fault
-// in the car today; a monitor that takes the timeout as a gear fault itself would not rely on it.
-TEST(SafetyMonitor, DISABLED_GearEngageTimeoutAloneIsAGearFault) {
+// A gear engage timeout is a gear fault by itself (LimpHome, the gear actuator flagged), not
+// only when the caller also sets gear_fault (as tcu.cpp does).
+TEST(SafetyMonitor, GearEngageTimeoutAloneIsAGearFault) {
   MonitorInputs in = all_good();
   in.gear_engage_timeout = true;
   expect_report(

@@ -4,6 +4,7 @@
 // reported, and the speeds carried between their samples are rate-limited.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -283,6 +284,188 @@ TEST(TcuReactions, SpeedCarriedBetweenSamplesIsRateLimited) {
   const double carried_w_e = (w_f + 2.0 * w_l) / (4.0 / 3.5);
   EXPECT_LE(carried_w_e, carried_limit + 1e-6);
   EXPECT_GE(carried_w_e, w_e - 1e-6);
+}
+
+// --- Frames and times the TCU is handed --------------------------------------------------
+
+// Re-packs a frame of Message with one signal changed, its alive counter kept and its CRC
+// made good again (a sender that means it).
+template <typename Message, typename Edit>
+void repack(hal::CanFrame& frame, Edit edit) {
+  typename Message::template Physical<double> m{};
+  static_cast<void>(Message::unpack(frame.payload(), m));
+  edit(m);
+  auto counter = static_cast<std::uint8_t>(frame.data[1] & 0x0FU);
+  static_cast<void>(Message::pack(m, frame.payload()));
+  static_cast<void>(Message::e2e_protect(frame.payload(), counter));
+}
+
+// Frames that are not the contract's are counted and not read: an extended frame with a
+// contract id, an unknown id (our own echo, other nodes).
+TEST(TcuReactions, FramesOutsideTheContractAreCountedNotRead) {
+  Bench bench;
+  static_cast<void>(bench.run(0, 500));
+  std::vector<hal::CanFrame> frames;
+  bench.car.frames_at(500, frames);
+  hal::CanFrame extended = frames.front();
+  extended.set(hal::CanFlag::kExtended);
+  hal::CanFrame unknown = frames.front();
+  unknown.id = 0x7FF;
+  frames.push_back(extended);
+  frames.push_back(unknown);
+  std::vector<hal::CanFrame> out(kMaxTxFramesPerStep);
+  const std::uint32_t before = bench.tcu->diagnostics().foreign_frames;
+  static_cast<void>(bench.tcu->step(500 * kMs, frames, out));
+  EXPECT_EQ(bench.tcu->diagnostics().foreign_frames, before + 2U);
+  EXPECT_EQ(bench.tcu->diagnostics().mode, OperatingMode::normal);
+}
+
+// The controller's bus-off error frame: every message counts as lost at once (LimpHome in
+// that step), until the controller reports its restart.
+TEST(TcuReactions, BusOffIsLimpHomeAtOnceUntilTheRestart) {
+  Bench bench;
+  static_cast<void>(bench.run(0, 500));
+  const auto error_frame = [](std::uint32_t error_class) {
+    hal::CanFrame error{};
+    error.set(hal::CanFlag::kError);
+    error.id = error_class;
+    error.length = 8;
+    return error;
+  };
+  std::vector<hal::CanFrame> frames;
+  bench.car.frames_at(500, frames);
+  frames.push_back(error_frame(hal::can_error::kBusOff));
+  std::vector<hal::CanFrame> out(kMaxTxFramesPerStep);
+  static_cast<void>(bench.tcu->step(500 * kMs, frames, out));
+  EXPECT_EQ(bench.tcu->diagnostics().mode, OperatingMode::limp_home);
+  EXPECT_EQ(bench.tcu->diagnostics().bus_state, hal::BusState::kBusOff);
+  StepResult r = bench.run(501, 520);
+  EXPECT_EQ(r.mode, OperatingMode::limp_home);
+  frames.clear();
+  bench.car.frames_at(520, frames);
+  frames.push_back(error_frame(hal::can_error::kRestarted));
+  static_cast<void>(bench.tcu->step(520 * kMs, frames, out));
+  r = bench.run(521, 600);
+  EXPECT_EQ(r.mode, OperatingMode::normal);
+}
+
+// A frame of the wrong length is refused (counted) and, when they all are, the message is
+// lost: LimpHome for the engine data.
+TEST(TcuReactions, WrongLengthFramesAreRefused) {
+  Bench bench;
+  bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id == can::ECU_EngineData::kFrameId && k >= 1000) frame.length = 6;  // of 7
+  };
+  const StepResult r = bench.run(0, 1100);
+  EXPECT_GT(bench.tcu->diagnostics().rx[0].wrong_length, 10U);
+  EXPECT_EQ(r.mode, OperatingMode::limp_home);
+  EXPECT_TRUE(r.faults.ecu_comms);
+}
+
+// The engine speed marked invalid by the ECU: as if the message were lost.
+TEST(TcuReactions, EngineSpeedMarkedInvalidIsLimpHome) {
+  Bench bench;
+  bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::ECU_EngineData::kFrameId || k < 1000) return;
+    repack<can::ECU_EngineData>(frame, [](auto& m) { m.EngineSpeedValid = false; });
+  };
+  EXPECT_EQ(bench.run(0, 1000).mode, OperatingMode::normal);
+  EXPECT_EQ(bench.step(1000).mode, OperatingMode::limp_home);
+}
+
+// A gear report with a gear and neutral at once is invalid: LimpHome, the last valid gear
+// kept (not the reported one, not neutral).
+TEST(TcuReactions, AnInvalidGearReportKeepsTheLastValidGear) {
+  Bench bench;
+  bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::GEA_GearStatus::kFrameId || k < 1000) return;
+    repack<can::GEA_GearStatus>(frame, [](auto& m) {
+      m.GearEngaged = can::GEA_GearStatus::GearEngagedValue::Gear3;
+      m.GearNeutral = true;
+    });
+  };
+  static_cast<void>(bench.run(0, 1000));
+  const StepResult r = bench.run(1000, 1100);
+  EXPECT_EQ(r.mode, OperatingMode::limp_home);
+  EXPECT_TRUE(r.faults.gear_comms);
+  EXPECT_EQ(bench.tcu->diagnostics().signals.engaged_gear, 2);
+}
+
+// The selector the driver-controls frames carry (a tamper function cannot capture).
+can::DRV_DriverControls::SelectorPositionValue g_selector{};
+
+// Reverse selected at speed, or an undefined selector: not obeyed (Degraded, the last
+// plausible selector kept: still in Drive).
+TEST(TcuReactions, AnImplausibleSelectorIsNotObeyed) {
+  for (const auto selector : {can::DRV_DriverControls::SelectorPositionValue::Reverse,
+                              static_cast<can::DRV_DriverControls::SelectorPositionValue>(6)}) {
+    Bench bench;
+    static_cast<void>(bench.run(0, 1000));
+    g_selector = selector;
+    bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t /*k*/) {
+      if (frame.id != can::DRV_DriverControls::kFrameId) return;
+      repack<can::DRV_DriverControls>(frame, [](auto& m) { m.SelectorPosition = g_selector; });
+    };
+    const StepResult r = bench.run(1000, 1200);
+    EXPECT_EQ(r.mode, OperatingMode::degraded) << static_cast<int>(selector);
+    EXPECT_TRUE(r.faults.driver_comms);
+    EXPECT_FALSE(bench.tcu->diagnostics().selector_plausible);
+    EXPECT_EQ(bench.tcu->diagnostics().sequencer.phase, ShiftPhase::drive);
+  }
+}
+
+// Manual mode: a paddle's rising edge asks for the next gear (2000 rpm in II: III at 1270
+// rpm does not lug); holding the paddle does not ask again.
+TEST(TcuReactions, ManualPaddleEdgeAsksForTheNextGear) {
+  Bench bench;
+  bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::DRV_DriverControls::kFrameId) return;
+    repack<can::DRV_DriverControls>(frame, [k](auto& m) {
+      m.SelectorPosition = can::DRV_DriverControls::SelectorPositionValue::Manual;
+      m.PaddleUp = k >= 1000;
+    });
+  };
+  static_cast<void>(bench.run(0, 1000));
+  EXPECT_EQ(bench.tcu->diagnostics().scheduler_target, 2);
+  static_cast<void>(bench.run(1000, 1001));
+  EXPECT_EQ(bench.tcu->diagnostics().scheduler_target, 3);
+  static_cast<void>(bench.run(1001, 1030));  // held: the edge is gone
+  EXPECT_EQ(bench.tcu->diagnostics().scheduler_target, 2);
+}
+
+// Time that runs backwards is not followed (the step keeps its last time) and counts as a
+// timing fault; so does a step early by more than half a period.
+TEST(TcuReactions, TimeRunningBackwardsOrEarlyStepsAreTimingFaults) {
+  Bench bench;
+  static_cast<void>(bench.run(0, 1000));
+  static_cast<void>(bench.step(1000, 990 * kMs));  // backwards
+  EXPECT_EQ(bench.tcu->diagnostics().timing_faults, 1U);
+  static_cast<void>(bench.step(1001, 999 * kMs + kMs / 4));  // 0.25 ms after: early
+  EXPECT_EQ(bench.tcu->diagnostics().timing_faults, 2U);
+  EXPECT_TRUE(bench.tcu->diagnostics().faults.step_timing);
+}
+
+// A caller's buffer too small for the step's frames: what does not fit is counted, never
+// written beyond the buffer.
+TEST(TcuReactions, FramesThatDoNotFitTheBufferAreCounted) {
+  Bench bench;
+  std::vector<hal::CanFrame> frames;
+  std::array<hal::CanFrame, 1> one{};
+  for (std::uint32_t k = 0; k < 200; ++k) {
+    frames.clear();
+    bench.car.frames_at(k, frames);
+    ASSERT_LE(bench.tcu->step(static_cast<std::int64_t>(k) * kMs, frames, one), 1U);
+  }
+  EXPECT_GT(bench.tcu->diagnostics().tx_overflows, 0U);
+}
+
+// Before the first step the diagnostics are configure()'s: Init, no steps, the calibration
+// check.
+TEST(TcuReactions, DiagnosticsBeforeTheFirstStepAreConfiguresOwn) {
+  Bench bench;
+  EXPECT_EQ(bench.tcu->diagnostics().steps, 0U);
+  EXPECT_EQ(bench.tcu->diagnostics().mode, OperatingMode::init);
+  EXPECT_TRUE(bench.tcu->diagnostics().calibration.ok());
 }
 
 }  // namespace

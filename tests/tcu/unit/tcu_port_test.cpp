@@ -59,9 +59,11 @@ namespace tcu_linux = flyshift::tcu_linux;
 using flyshift::tcu_test::VehicleFrames;
 
 constexpr std::int64_t kRealtimeStamp = 1'700'000'000'000'000'000;  // CLOCK_REALTIME-like
-// The offset between the bench's two clocks, as kernel_clock_offset_ns() reads the real ones.
-std::int64_t bench_clock_offset_ns() {
-  return kRealtimeStamp;
+// The bench's two clocks as read_kernel_clocks() reads the real ones: CLOCK_REALTIME ahead by
+// kRealtimeStamp, the loop's clock at g_bench_drained_ns once a step has drained the socket.
+std::int64_t g_bench_drained_ns = 0;
+tcu_linux::ClockReading bench_clocks() {
+  return {g_bench_drained_ns, kRealtimeStamp};
 }
 
 hal::CanFrame tick_frame(std::uint32_t k, std::uint16_t period_us = 1000) {
@@ -326,8 +328,7 @@ TEST(Realtime, TheControllersErrorFramesReachTheTcuAsInSil) {
   std::unique_ptr<tcu_linux::RealtimeStepper> stepper;
   check_bus_off_and_restart(
       [&](tcu_linux::TcuPort& port, VcanLikeBus&, std::uint32_t, std::int64_t now_ns) {
-        if (!stepper)
-          stepper = std::make_unique<tcu_linux::RealtimeStepper>(port, &bench_clock_offset_ns);
+        if (!stepper) stepper = std::make_unique<tcu_linux::RealtimeStepper>(port, &bench_clocks);
         stepper->step(now_ns);
       });
 }
@@ -400,7 +401,7 @@ TEST(Lockstep, StepsAllocateNothing) {
 
 TEST(Realtime, AStepTakesEveryPendingFrameStampedWithItsTime) {
   Bench bench;
-  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clock_offset_ns);
+  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clocks);
   for (std::uint32_t k = 0; k < 1000; ++k) {
     const std::int64_t now_ns = 123'000'000'000 + static_cast<std::int64_t>(k) * 1'000'000;
     const std::vector<hal::CanFrame> frames = bench.send_vehicle_frames(k, now_ns);
@@ -422,12 +423,13 @@ TEST(Realtime, AStepTakesEveryPendingFrameStampedWithItsTime) {
 
 // The kernel's receive stamps (the bench's CLOCK_REALTIME) reach the firmware on the loop's
 // clock, so that its supervision judges them: a frame that waited more than three cycles is
-// a delayed copy (replayed), one stamped after the step is not believed (from the future),
-// one up to kArrivalToleranceNs after it arrived while the socket was drained. The port used
-// to overwrite every stamp with the step's time, and neither check ever saw a frame.
+// a delayed copy (replayed); one that arrived after the step woke but before the socket was
+// drained (a stall between the two) counts as received at the step; one stamped after the
+// socket was drained is not believed (from the future). The port used to overwrite every
+// stamp with the step's time, and neither check ever saw a frame.
 TEST(Realtime, KernelStampsAreMovedOntoTheLoopsClockAndJudged) {
   Bench bench;
-  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clock_offset_ns);
+  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clocks);
   const auto ecu_data = [&bench](std::uint32_t k, std::int64_t stamp_ns) {
     std::vector<hal::CanFrame> frames;
     bench.vehicle.frames_at(k, frames);
@@ -438,27 +440,33 @@ TEST(Realtime, KernelStampsAreMovedOntoTheLoopsClockAndJudged) {
       }
     }
   };
+  const auto engine = [&bench] { return bench.tcu->diagnostics().rx[0]; };
   std::int64_t now_ns = 50'000'000'000;
+  g_bench_drained_ns = now_ns;
   ecu_data(0, now_ns - 1'000'000);  // 1 ms before the step: accepted
   stepper.step(now_ns);
-  EXPECT_EQ(bench.tcu->diagnostics().rx[0].accepted, 1U);
+  EXPECT_EQ(engine().accepted, 1U);
   now_ns += 5'000'000;
+  g_bench_drained_ns = now_ns;
   ecu_data(5, now_ns - 20'000'000);  // waited 20 ms, beyond 3 x 5 ms: a delayed copy
   stepper.step(now_ns);
-  EXPECT_EQ(bench.tcu->diagnostics().rx[0].replayed, 1U);
+  EXPECT_EQ(engine().replayed, 1U);
   now_ns += 5'000'000;
-  ecu_data(10, now_ns + tcu_linux::kArrivalToleranceNs);  // arrived as the socket was read
+  g_bench_drained_ns = now_ns + 6'000'000;  // the step stalled 6 ms before it read the socket
+  ecu_data(10, now_ns + 5'000'000);         // arrived during the stall
   stepper.step(now_ns);
-  EXPECT_EQ(bench.tcu->diagnostics().rx[0].accepted, 2U);
+  EXPECT_EQ(engine().accepted, 2U);
   now_ns += 5'000'000;
-  ecu_data(15, now_ns + 50'000'000);  // 50 ms ahead: not believed
+  g_bench_drained_ns = now_ns;
+  ecu_data(15, now_ns + 50'000'000);  // 50 ms after the socket was read: not believed
   stepper.step(now_ns);
-  EXPECT_EQ(bench.tcu->diagnostics().rx[0].from_the_future, 1U);
+  EXPECT_EQ(engine().from_the_future, 1U);
+  g_bench_drained_ns = 0;
 }
 
 TEST(Realtime, TicksOnTheBusAreNotTheControllers) {
   Bench bench;
-  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clock_offset_ns);
+  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clocks);
   ASSERT_EQ(bench.plant.send(tick_frame(1)), hal::SendStatus::kSent);
   stepper.step(1'000'000);
   EXPECT_EQ(bench.tcu->diagnostics().foreign_frames, 0U);
@@ -467,7 +475,7 @@ TEST(Realtime, TicksOnTheBusAreNotTheControllers) {
 
 TEST(Realtime, AFullReceiveBufferLeavesTheRestForTheNextStep) {
   Bench bench;
-  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clock_offset_ns);
+  tcu_linux::RealtimeStepper stepper(bench.port, &bench_clocks);
   hal::CanFrame foreign{};
   foreign.id = 0x5AA;
   foreign.length = 1;

@@ -165,7 +165,7 @@ struct Calibration {
   // engaged gear; flywheel against eq. 6 from engine and output) is bad beyond
   // tolerance + ratio x |expected|; a sensor is judged implausible once its residuals have
   // been bad for speed_plausibility_time_s (a leaky count: bad steps count 2, good ones -1,
-  // so that noise bad a third of the time is caught too). Latched until reset.
+  // so that noise bad more than a third of the time is caught too). Latched until reset.
   Scalar speed_plausibility_tolerance_rad_s = from_double<Scalar>(10.0);
   Scalar speed_plausibility_tolerance_ratio = from_double<Scalar>(0.03);
   Scalar speed_plausibility_time_s = from_double<Scalar>(0.05);

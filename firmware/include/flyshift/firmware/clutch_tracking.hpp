@@ -22,7 +22,7 @@ class ClutchTracking {
  public:
   void configure(const Calibration<Scalar>& c) {
     error_nm_ = c.clutch_tracking_error_nm;
-    time_ns_ = std::llround(to_double(c.clutch_tracking_time_s) * 1e9);
+    time_ns_ = nanoseconds_of(c.clutch_tracking_time_s);  // the same in every scalar
     reset();
   }
   void reset() {

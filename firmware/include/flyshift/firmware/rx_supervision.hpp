@@ -18,6 +18,7 @@
 #include <limits>
 #include <span>
 
+#include "flyshift/can/codec_support.hpp"
 #include "flyshift/hal/can_frame.hpp"
 
 namespace flyshift::firmware {
@@ -137,7 +138,7 @@ class RxSupervisor {
     // Every protected message of the contract has its counter in the low nibble of byte 1.
     const auto counter = static_cast<std::uint8_t>(payload[1] & 0x0FU);
     if (has_counter_) {
-      const unsigned delta = (static_cast<unsigned>(counter) - last_counter_) & 0x0FU;
+      const unsigned delta = can::alive_counter_delta(last_counter_, counter);
       if (delta == 0U) return RxVerdict::repeated_counter;
       if (delta > kMaxCounterDelta) {
         last_counter_ = counter;
@@ -200,7 +201,7 @@ class RxSupervisor {
   bool timed_out_ = false;
   bool fresh_ = false;
   bool has_counter_ = false;
-  unsigned last_counter_ = 0;
+  std::uint8_t last_counter_ = 0;
   RxCounters counters_{};
 };
 

@@ -198,7 +198,8 @@ template <typename... Bits>
       fault_bit(kDriverControlsLost, !in.driver_controls_ok) |
       fault_bit(kSelectorImplausible, !in.selector_plausible) |
       fault_bit(kObserverFault, in.observer_fault) | fault_bit(kStepTiming, in.step_timing_fault) |
-      fault_bit(kGearFault, in.gear_fault) | fault_bit(kEngineDegraded, in.engine_degraded) |
+      fault_bit(kGearFault, in.gear_fault || in.gear_engage_timeout) |
+      fault_bit(kEngineDegraded, in.engine_degraded) |
       fault_bit(kNotAllReceived, !in.all_received_once);
   const auto any = [present](std::uint32_t mask) { return (present & mask) != 0U; };
   // The first present entry gives the code; all present entries count.

@@ -29,7 +29,10 @@
 
 #include "flyshift/firmware/calibration.hpp"
 #include "flyshift/firmware/driveline_model.hpp"
+#include "flyshift/firmware/engagement_profile.hpp"
 #include "flyshift/firmware/engine_handshake.hpp"
+#include "flyshift/firmware/engine_speed_control.hpp"
+#include "flyshift/firmware/launch_control.hpp"
 #include "flyshift/firmware/shift_transitions.hpp"
 
 namespace flyshift::firmware {
@@ -189,13 +192,9 @@ class ShiftSequencer {
   bool entry_pending_ = false;         // the phase's first step has not run yet
   Scalar since_shift_s_{};
   int aborts_in_shift_ = 0;
-  bool locked_ = false;  // Drive: the clutch is believed locked (launch logic otherwise)
-  // Clutch engagement profile.
-  Scalar slip_start_rad_s_{};
-  Scalar engage_duration_s_{};
-  Scalar lockup_overshoot_rad_s_{};  // the engagement profile's target beyond synchronism
-  Scalar slip_error_integral_{};     // the slip loop's integral state (rad)
-  Scalar start_rate_term_rad_s_{};   // the profile's initial slip rate times its duration
+  LaunchControl<Scalar> launch_{};              // Drive: locked, or the launch logic's clutch
+  EngineSpeedControl<Scalar> speed_control_{};  // the ratio change's engine speed loop
+  EngagementProfile<Scalar> engagement_{};      // the clutch engagement's profile and slip loop
   // Engine request ramp state (torque cut, speed control, restore).
   Scalar request_nm_{};
   Scalar restore_from_nm_{};

@@ -16,9 +16,9 @@
 //
 // A kinematic residual alone (in neutral) is attributed to nobody. A suspect is judged
 // implausible once a leaky count (bad steps +2, good ones -1) reaches twice the steps of
-// speed_plausibility_time_s: a steady fault takes that time, noise bad a third of the
-// time is caught too. The verdicts latch until reset: a sensor that lied once is not
-// trusted again in this drive.
+// speed_plausibility_time_s: a steady fault takes that time, noise bad more than a third
+// of the time is caught too (bad one step in three balances: +2 -1 -1). The verdicts latch until
+// reset: a sensor that lied once is not trusted again in this drive.
 #pragma once
 
 #include <array>

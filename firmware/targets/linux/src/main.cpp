@@ -129,14 +129,17 @@ void print_common(const tcu_linux::TcuPort& port, firmware::Tcu<double>& tcu,
   std::printf("\n");
   const firmware::TcuDiagnostics<double>& d = tcu.diagnostics();
   std::uint64_t from_the_future = 0;
-  for (const firmware::RxCounters& counters : d.rx)
+  std::uint64_t delayed = 0;
+  for (const firmware::RxCounters& counters : d.rx) {
     from_the_future += counters.from_the_future;
+    delayed += counters.replayed;
+  }
   std::printf(
       "  firmware              : %llu steps, %u timing faults, %u foreign frames, %llu frames "
-      "stamped in its future, %u bus-off events (bus %s)\n",
+      "stamped in its future, %llu delayed or replayed, %u bus-off events (bus %s)\n",
       static_cast<unsigned long long>(d.steps), d.timing_faults, d.foreign_frames,
-      static_cast<unsigned long long>(from_the_future), d.bus_off_events,
-      hal::to_string(d.bus_state));
+      static_cast<unsigned long long>(from_the_future), static_cast<unsigned long long>(delayed),
+      d.bus_off_events, hal::to_string(d.bus_state));
   std::printf("  heap allocations      : %llu while stepping\n",
               static_cast<unsigned long long>(allocations));
   tcu_linux::StatusText status{};

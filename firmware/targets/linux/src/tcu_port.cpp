@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <ctime>
+#include <limits>
 
 #include "flyshift/can/flyshift_hil.hpp"
 
@@ -16,13 +17,33 @@ bool is_hil_frame(const hal::CanFrame& frame) {
   });
 }
 
-std::int64_t kernel_clock_offset_ns() {
-  timespec realtime{};
-  timespec monotonic{};
-  static_cast<void>(::clock_gettime(CLOCK_REALTIME, &realtime));
-  static_cast<void>(::clock_gettime(CLOCK_MONOTONIC, &monotonic));
-  return (static_cast<std::int64_t>(realtime.tv_sec) - monotonic.tv_sec) * 1'000'000'000 +
-         (realtime.tv_nsec - monotonic.tv_nsec);
+namespace {
+std::int64_t clock_ns(clockid_t clock) {
+  timespec t{};
+  static_cast<void>(::clock_gettime(clock, &t));
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+}  // namespace
+
+ClockReading read_kernel_clocks() {
+  // CLOCK_REALTIME read between two readings of CLOCK_MONOTONIC, its offset taken against
+  // their mid-point; a pre-emption between the readings (a loaded host, User-Mode Linux)
+  // would put its length into the offset, so the narrowest of a few brackets is kept.
+  ClockReading best{};
+  std::int64_t best_bracket_ns = std::numeric_limits<std::int64_t>::max();
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const std::int64_t before_ns = clock_ns(CLOCK_MONOTONIC);
+    const std::int64_t realtime_ns = clock_ns(CLOCK_REALTIME);
+    const std::int64_t after_ns = clock_ns(CLOCK_MONOTONIC);
+    const std::int64_t bracket_ns = after_ns - before_ns;
+    if (bracket_ns < best_bracket_ns) {
+      best_bracket_ns = bracket_ns;
+      best.monotonic_ns = after_ns;
+      best.realtime_minus_monotonic_ns = realtime_ns - (before_ns + bracket_ns / 2);
+    }
+    if (bracket_ns < 20'000) break;  // tight enough: 20 us against the 1-ms tolerance
+  }
+  return best;
 }
 
 std::span<const hal::CanFrame> TcuPort::step(std::int64_t now_ns,
@@ -63,12 +84,13 @@ void RealtimeStepper::step(std::int64_t now_ns) {
     received_[count++] = frame;
   }
   if (count == received_.size()) ++stats.rx_buffer_full;
-  const std::int64_t offset_ns = clock_offset_();
+  const ClockReading clocks = clocks_();
+  const std::int64_t drained_ns = std::max(now_ns, clocks.monotonic_ns) + kArrivalToleranceNs;
   for (std::size_t k = 0; k < count; ++k) {
     std::int64_t& stamp_ns = received_[k].timestamp_ns;
     if (stamp_ns == 0) continue;  // not stamped: unknown
-    stamp_ns -= offset_ns;
-    if (stamp_ns > now_ns && stamp_ns - now_ns <= kArrivalToleranceNs) stamp_ns = now_ns;
+    stamp_ns -= clocks.realtime_minus_monotonic_ns;
+    if (stamp_ns > now_ns && stamp_ns <= drained_ns) stamp_ns = now_ns;
   }
   static_cast<void>(port_.step(now_ns, std::span<hal::CanFrame>(received_.data(), count)));
 }

@@ -92,27 +92,34 @@ class TcuPort {
   BusStats stats_{};
 };
 
-// CLOCK_REALTIME - CLOCK_MONOTONIC now, in ns: what a kernel receive stamp is ahead of the
-// loop's clock.
-[[nodiscard]] std::int64_t kernel_clock_offset_ns();
+// The two clocks read together after a step drained the socket: the loop's (CLOCK_MONOTONIC)
+// and how far a kernel receive stamp (CLOCK_REALTIME) is ahead of it.
+struct ClockReading {
+  std::int64_t monotonic_ns = 0;
+  std::int64_t realtime_minus_monotonic_ns = 0;
+};
+[[nodiscard]] ClockReading read_kernel_clocks();
 
-// A frame stamped up to this far after the step's time arrived while the step drained the
-// socket (or within the jitter of reading the two clocks): it is taken as received now.
+// The jitter of reading the two clocks one after the other: a stamp up to this far after the
+// socket was drained is taken as received then.
 inline constexpr std::int64_t kArrivalToleranceNs = 1'000'000;
 
 class RealtimeStepper {
  public:
-  using ClockOffset = std::int64_t (*)();
-  explicit RealtimeStepper(TcuPort& port, ClockOffset clock_offset = &kernel_clock_offset_ns)
-      : port_(port), clock_offset_(clock_offset) {}
+  using ClockSource = ClockReading (*)();
+  explicit RealtimeStepper(TcuPort& port, ClockSource clocks = &read_kernel_clocks)
+      : port_(port), clocks_(clocks) {}
   // Takes every frame pending on the bus (up to kRxFramesPerStep; the rest stay queued for
   // the next step), moves their stamps onto the step's clock and runs one step at `now_ns`
-  // (the time the step woke).
+  // (the time the step woke). A frame that arrived after `now_ns`, while the step was
+  // draining the socket (a stall between the wake and the read), counts as received at
+  // `now_ns`: the kernel stamps on arrival, so only a stamp after the socket was drained is
+  // from the future.
   void step(std::int64_t now_ns);
 
  private:
   TcuPort& port_;
-  ClockOffset clock_offset_;
+  ClockSource clocks_;
   std::array<hal::CanFrame, kRxFramesPerStep> received_{};
 };
 
