@@ -103,6 +103,12 @@ CalibrationCheck Tcu<Scalar>::configure(const Calibration<Scalar>& calibration) 
   calibration_valid_ = check.ok();
   calibration_ = calibration_valid_ ? calibration : Calibration<Scalar>{};
   period_ns_ = static_cast<std::int64_t>(std::llround(to_double(calibration_.step_s) * 1e9));
+  // Init ends once every message the car has was received: a car without the planetary has no
+  // flywheel speed sensor, and used to wait in Init for ever.
+  required_rx_bits_ = (1U << kRxMessageCount) - 1U;
+  if (!calibration_.has_planetary) {
+    required_rx_bits_ &= ~(1U << static_cast<unsigned>(RxMessage::flywheel_speed));
+  }
   // A restart in full: every unit from its configure (the receive supervisors at the first
   // step, with their cycle times), the rest by one assignment.
   observer_.configure(calibration_);
@@ -252,15 +258,15 @@ std::size_t Tcu<Scalar>::step(std::int64_t now_ns, std::span<const hal::CanFrame
   for (const hal::CanFrame& frame : received)
     receive(frame, now_ns);
   std::uint32_t ok_bits = 0;
-  bool all_received = true;
+  std::uint32_t received_bits = 0;
   for (std::size_t k = 0; k < kRxMessageCount; ++k) {
     RxSupervisor& supervisor = rx_[k];
     supervisor.end_step(now_ns);
     if (supervisor.ok()) ok_bits |= 1U << k;
-    all_received = all_received && supervisor.received_once();
+    if (supervisor.received_once()) received_bits |= 1U << k;
   }
   run_.rx_ok_bits = ok_bits;
-  run_.all_received_once = all_received;
+  run_.all_received_once = (received_bits & required_rx_bits_) == required_rx_bits_;
   condition(now_ns);
   control();
   return transmit(now_ns, to_send);

@@ -590,6 +590,174 @@ TYPED_TEST(Sequencer, ResumeInTheMiddleOfAnEngagementTakesTheAbortPath) {
   EXPECT_FALSE(rig.out().shift_in_progress);
 }
 
+// --- Strategies and directions ---------------------------------------------------------
+
+// Comfort limits the rate of the clutch command and of the engine request (the jerk either
+// could cause), and closes the clutch over comfort_engage_time_s.
+TYPED_TEST(Sequencer, ComfortLimitsTheRatesOfTheClutchCommandAndTheEngineRequest) {
+  Rig<TypeParam> rig(ShiftStrategy::comfort);
+  rig.upshift_into(ShiftPhase::ratio_change);
+  // From the driver's torque into the intervention, and between its set points.
+  bool was_requesting = rig.out().engine.mode != InterventionMode::none;
+  double last_request =
+      was_requesting ? to_double(rig.out().engine.torque_nm) : to_double(rig.in.T_driver_nm);
+  int requesting_steps = 0;
+  for (int k = 0; k < 100 && rig.phase() == ShiftPhase::ratio_change; ++k) {
+    rig.engine_at_gear(2, 1000.0);
+    rig.step();
+    const double request = to_double(rig.out().engine.torque_nm);
+    if (rig.out().engine.mode != InterventionMode::none) {
+      // comfort_torque_rate_nm_s 400: 0.4 N m a step.
+      ASSERT_LE(std::abs(request - last_request), 0.4 + 1e-3) << k;
+      ++requesting_steps;
+      last_request = request;
+    }
+  }
+  EXPECT_GT(requesting_steps, 50);
+  rig.engine_at_gear(2, 250.0);
+  ASSERT_EQ(rig.step().phase, ShiftPhase::clutch_engage);
+  double last_capacity = rig.capacity_nm();
+  for (int k = 0; k < 300 && rig.phase() == ShiftPhase::clutch_engage; ++k) {
+    rig.engine_at_gear(2, 250.0 - 0.8 * k);
+    rig.step();
+    // comfort_capacity_rate_nm_s 1000: 1 N m a step.
+    ASSERT_LE(std::abs(rig.capacity_nm() - last_capacity), 1.0 + 1e-3) << k;
+    last_capacity = rig.capacity_nm();
+  }
+}
+
+// A down shift steers the engine up to the new gear's speed first, whatever the strategy
+// (max_power included): the clutch alone would pay for it with a lurch.
+TYPED_TEST(Sequencer, DownShiftsAlwaysChangeTheRatioWithTheEngine) {
+  Rig<TypeParam> rig;  // max_power
+  rig.in.engaged_gear = 3;
+  rig.sequencer.resume(3, rig.c.clutch_hold_capacity_nm, true);
+  rig.synchronise(3);
+  rig.in.target_gear = 2;
+  ASSERT_EQ(rig.step().phase, ShiftPhase::clutch_release);
+  EXPECT_GT(rig.run_until(ShiftPhase::ratio_change, 300), 0);
+  EXPECT_EQ(rig.out().direction, ShiftDirection::down);
+  // The engine below the new gear's speed and falling (the intervention ended): the slip is
+  // negative, and the clutch pulls it up towards synchronism (its capacity acts in the
+  // direction of the slip).
+  rig.in.T_e_nm = rig.s(-100.0);  // the stub: s' = -400 rad/s^2 without the clutch
+  rig.engine_at_gear(2, -250.0);
+  ASSERT_EQ(rig.step().phase, ShiftPhase::clutch_engage);
+  for (int k = 0; k < 20; ++k) {
+    rig.step();
+    ASSERT_GT(rig.capacity_nm(), 0.0) << k;
+  }
+}
+
+// A model that gives the clutch no authority over the slip (b >= 0): no clutch torque is
+// asked of it, and lock-up needs only the capacity the clutch has.
+TYPED_TEST(Sequencer, AModelWithoutClutchAuthorityAsksNoTorque) {
+  Rig<TypeParam> rig;
+  rig.upshift_into(ShiftPhase::clutch_engage);
+  rig.model.J_e = rig.s(-0.25);  // b = -(1 / J_e + tau^2 / J_l) > 0
+  rig.model.J_l = rig.s(1e6);
+  rig.engine_at_gear(2, 500.0);
+  rig.step();
+  EXPECT_EQ(rig.capacity_nm(), 0.0);
+  rig.engine_at_gear(2, 0.0);
+  rig.echo_clutch = false;
+  rig.in.clutch_capacity_nm = rig.s(10.0);
+  EXPECT_EQ(rig.step().phase, ShiftPhase::torque_restore);
+}
+
+// The torque restore ends after its time and a grace even if the clutch never reached the
+// holding capacity (a slow apply rate), and hands the engine back on the way.
+TYPED_TEST(Sequencer, TorqueRestoreEndsAfterItsGraceAndHandsTheEngineBack) {
+  Rig<TypeParam> rig(ShiftStrategy::min_slip);
+  rig.c.clutch_apply_rate_nm_s = rig.s(50.0);
+  rig.configure();
+  rig.upshift_into(ShiftPhase::ratio_change);
+  rig.engine_at_gear(2, 250.0);
+  ASSERT_EQ(rig.step().phase, ShiftPhase::clutch_engage);
+  rig.engine_at_gear(2, 0.0);
+  rig.echo_clutch = false;
+  rig.in.clutch_capacity_nm = rig.s(120.0);
+  rig.in.T_driver_nm = rig.s(150.0);
+  ASSERT_EQ(rig.step().phase, ShiftPhase::torque_restore);
+  rig.step();
+  ASSERT_EQ(rig.out().engine.mode, InterventionMode::set);
+  const double first = to_double(rig.out().engine.torque_nm);
+  for (int k = 0; k < 100; ++k)
+    rig.step();
+  EXPECT_GT(to_double(rig.out().engine.torque_nm), first);  // towards the driver's 150
+  // 0.25 s and the 1-s grace: 1250 steps in the restore, then Drive.
+  const int steps = rig.run_until(ShiftPhase::drive, 2000);
+  EXPECT_NEAR(steps + 102, 1251, 2);
+  EXPECT_LT(rig.capacity_nm(), 400.0);
+}
+
+// --- More recoveries --------------------------------------------------------------------
+
+// Aborted in neutral for lost feedback, but the road speed does not suit the target gear any
+// more (the engine would lug in it): the origin gear instead.
+TYPED_TEST(Sequencer, AbortInNeutralTakesTheOriginGearWhenTheTargetDoesNotFit) {
+  Rig<TypeParam> rig;
+  rig.upshift_into(ShiftPhase::gear_engage);
+  rig.echo_gear = false;
+  rig.in.w_l_rad_s = rig.s(800.0 * kRadSPerRpm / 2.2);  // 800 rpm in II: below lugging
+  rig.in.feedback_ok = false;
+  ASSERT_EQ(rig.step().phase, ShiftPhase::abort);
+  for (int k = 0; k < 60; ++k)
+    rig.step();
+  rig.in.feedback_ok = true;
+  EXPECT_EQ(rig.step().phase, ShiftPhase::gear_engage);
+  EXPECT_EQ(rig.out().to_gear, 1);
+}
+
+// Aborted for lost feedback in the origin gear, and the scheduler no longer wants the shift:
+// the clutch closes on the origin gear.
+TYPED_TEST(Sequencer, AbortForLostFeedbackClosesOnTheOriginGearWhenTheShiftIsNoLongerWanted) {
+  Rig<TypeParam> rig;
+  rig.upshift_into(ShiftPhase::clutch_release);
+  rig.echo_gear = false;
+  rig.in.feedback_ok = false;
+  ASSERT_EQ(rig.step().phase, ShiftPhase::abort);
+  rig.in.feedback_ok = true;
+  rig.in.target_gear = 1;
+  EXPECT_GT(rig.run_until(ShiftPhase::clutch_engage, 300), 0);
+  EXPECT_EQ(rig.out().to_gear, 1);
+}
+
+// Not locked, the clutch open (stopped): a gear change needs no release and starts at once.
+TYPED_TEST(Sequencer, WithTheClutchOpenAShiftStartsWithoutARelease) {
+  Rig<TypeParam> rig;
+  rig.sequencer.resume(1, TypeParam{}, false);
+  rig.in.clutch_capacity_nm = TypeParam{};
+  rig.set_engine_rpm(900.0);  // below the launch bite: the clutch stays open
+  rig.in.w_l_rad_s = TypeParam{};
+  rig.step();
+  rig.in.target_gear = 2;
+  EXPECT_EQ(rig.step().phase, ShiftPhase::clutch_release);
+  EXPECT_GT(rig.run_until(ShiftPhase::neutral, 5), 0);  // the clutch is already open
+}
+
+// Neutral selected in neutral: nothing to take out; Drive selected with the clutch still
+// reported closed: no gear is engaged against it.
+TYPED_TEST(Sequencer, SelectorInNeutralAndAClosedClutchMoveNoGear) {
+  Rig<TypeParam> rig;
+  rig.echo_gear = false;
+  rig.echo_clutch = false;
+  rig.in.engaged_gear = 0;
+  rig.in.neutral = true;
+  rig.sequencer.resume(0, TypeParam{}, false);
+  rig.in.drive_selected = false;
+  rig.in.clutch_capacity_nm = TypeParam{};
+  rig.step();
+  EXPECT_EQ(rig.out().gear_request, GearRequest::hold);
+  rig.in.drive_selected = true;
+  rig.in.clutch_capacity_nm = rig.s(50.0);  // reported closed
+  rig.step();
+  EXPECT_EQ(rig.out().gear_request, GearRequest::hold);
+  rig.in.clutch_capacity_nm = TypeParam{};
+  rig.step();
+  EXPECT_EQ(rig.out().gear_request, GearRequest::engage);
+}
+
 // --- Sanitising -------------------------------------------------------------------------
 
 template <typename Scalar>

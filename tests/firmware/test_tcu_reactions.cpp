@@ -459,6 +459,80 @@ TEST(TcuReactions, FramesThatDoNotFitTheBufferAreCounted) {
   EXPECT_GT(bench.tcu->diagnostics().tx_overflows, 0U);
 }
 
+// What the senders say of their own data: a speed Degraded is still used, Invalid is a loss
+// (output: LimpHome; primary and flywheel: Degraded); an ECU reporting Degraded or worse is
+// Degraded (shifts clutch-only), NotAvailable is not.
+struct QualityCase {
+  const char* what;
+  void (*tamper)(hal::CanFrame& frame, std::uint32_t k);
+  OperatingMode mode;
+};
+void output_degraded(hal::CanFrame& f, std::uint32_t k) {
+  if (f.id != can::SPD_OutputSpeed::kFrameId || k < 1000) return;
+  repack<can::SPD_OutputSpeed>(f, [](auto& m) {
+    m.OutputSpeedQuality = can::SPD_OutputSpeed::OutputSpeedQualityValue::Degraded;
+  });
+}
+void output_invalid(hal::CanFrame& f, std::uint32_t k) {
+  if (f.id != can::SPD_OutputSpeed::kFrameId || k < 1000) return;
+  repack<can::SPD_OutputSpeed>(f, [](auto& m) {
+    m.OutputSpeedQuality = can::SPD_OutputSpeed::OutputSpeedQualityValue::Invalid;
+  });
+}
+void primary_invalid(hal::CanFrame& f, std::uint32_t k) {
+  if (f.id != can::SPD_PrimarySpeed::kFrameId || k < 1000) return;
+  repack<can::SPD_PrimarySpeed>(f, [](auto& m) {
+    m.PrimarySpeedQuality = can::SPD_PrimarySpeed::PrimarySpeedQualityValue::Invalid;
+  });
+}
+void flywheel_invalid(hal::CanFrame& f, std::uint32_t k) {
+  if (f.id != can::SPD_FlywheelSpeed::kFrameId || k < 1000) return;
+  repack<can::SPD_FlywheelSpeed>(f, [](auto& m) {
+    m.FlywheelSpeedQuality = can::SPD_FlywheelSpeed::FlywheelSpeedQualityValue::Invalid;
+  });
+}
+void ecu_degraded(hal::CanFrame& f, std::uint32_t k) {
+  if (f.id != can::ECU_EngineStatus::kFrameId || k < 1000) return;
+  repack<can::ECU_EngineStatus>(f, [](auto& m) {
+    m.EngineFaultState = can::ECU_EngineStatus::EngineFaultStateValue::Degraded;
+  });
+}
+void ecu_state_not_available(hal::CanFrame& f, std::uint32_t k) {
+  if (f.id != can::ECU_EngineStatus::kFrameId || k < 1000) return;
+  repack<can::ECU_EngineStatus>(f, [](auto& m) {
+    m.EngineFaultState = can::ECU_EngineStatus::EngineFaultStateValue::NotAvailable;
+  });
+}
+
+TEST(TcuReactions, SendersQualityFlagsDecideWhatIsUsable) {
+  const QualityCase cases[] = {
+      {"output speed Degraded", output_degraded, OperatingMode::normal},
+      {"output speed Invalid", output_invalid, OperatingMode::limp_home},
+      {"primary speed Invalid", primary_invalid, OperatingMode::degraded},
+      {"flywheel speed Invalid", flywheel_invalid, OperatingMode::degraded},
+      {"ECU Degraded", ecu_degraded, OperatingMode::degraded},
+      {"ECU fault state not available", ecu_state_not_available, OperatingMode::normal},
+  };
+  for (const QualityCase& c : cases) {
+    Bench bench;
+    bench.car.tamper = c.tamper;
+    ASSERT_EQ(bench.run(0, 1000).mode, OperatingMode::normal) << c.what;
+    EXPECT_EQ(bench.run(1000, 1100).mode, c.mode) << c.what;
+  }
+}
+
+// Without the planetary (the AMT baseline's calibration) the flywheel speed is not needed.
+TEST(TcuReactions, WithoutThePlanetaryTheFlywheelSpeedIsNotNeeded) {
+  Bench bench;
+  Calibration<double> amt{};
+  amt.has_planetary = false;
+  ASSERT_TRUE(bench.tcu->configure(amt).ok());
+  bench.car.keep = [](std::uint32_t id, std::uint32_t /*k*/) {
+    return id != can::SPD_FlywheelSpeed::kFrameId;
+  };
+  EXPECT_EQ(bench.run(0, 1000).mode, OperatingMode::normal);
+}
+
 // Before the first step the diagnostics are configure()'s: Init, no steps, the calibration
 // check.
 TEST(TcuReactions, DiagnosticsBeforeTheFirstStepAreConfiguresOwn) {

@@ -188,7 +188,8 @@ class Tcu {
   // What configure() sets and nothing else changes.
   Calibration<Scalar> calibration_{};
   bool calibration_valid_ = false;
-  std::int64_t period_ns_ = 0;  // calibration_.step_s, in ns
+  std::int64_t period_ns_ = 0;          // calibration_.step_s, in ns
+  std::uint32_t required_rx_bits_ = 0;  // bit k: RxMessage k must be received to leave Init
   // The units, each with its own state, reset by its configure().
   FatObserver<Scalar> observer_{};
   ShiftScheduler<Scalar> scheduler_{};
