@@ -398,6 +398,7 @@ can::DRV_DriverControls::SelectorPositionValue g_selector{};
 // plausible selector kept: still in Drive).
 TEST(TcuReactions, AnImplausibleSelectorIsNotObeyed) {
   for (const auto selector : {can::DRV_DriverControls::SelectorPositionValue::Reverse,
+                              can::DRV_DriverControls::SelectorPositionValue::Park,
                               static_cast<can::DRV_DriverControls::SelectorPositionValue>(6)}) {
     Bench bench;
     static_cast<void>(bench.run(0, 1000));
@@ -431,6 +432,60 @@ TEST(TcuReactions, ManualPaddleEdgeAsksForTheNextGear) {
   EXPECT_EQ(bench.tcu->diagnostics().scheduler_target, 3);
   static_cast<void>(bench.run(1001, 1030));  // held: the edge is gone
   EXPECT_EQ(bench.tcu->diagnostics().scheduler_target, 2);
+}
+
+// Reverse at a standstill is plausible: obeyed (not Drive: the clutch opens).
+TEST(TcuReactions, ReverseAtAStandstillIsObeyed) {
+  Bench bench;
+  bench.car.gear = 1;
+  bench.car.engine_rpm = 800.0;
+  bench.car.output_rpm = 0.0;
+  bench.car.primary_rpm = 0.0;
+  bench.car.clutch_capacity_nm = 0.0;
+  bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::DRV_DriverControls::kFrameId || k < 1000) return;
+    repack<can::DRV_DriverControls>(frame, [](auto& m) {
+      m.SelectorPosition = can::DRV_DriverControls::SelectorPositionValue::Reverse;
+    });
+  };
+  static_cast<void>(bench.run(0, 1100));
+  EXPECT_TRUE(bench.tcu->diagnostics().selector_plausible);
+  EXPECT_EQ(bench.tcu->diagnostics().mode, OperatingMode::normal);
+}
+
+// Manual mode, paddle down: the lower gear when the engine would not over-rev in it (2000 rpm
+// in II is 3545 rpm in I).
+TEST(TcuReactions, ManualPaddleDownEdgeAsksForTheLowerGear) {
+  Bench bench;
+  bench.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::DRV_DriverControls::kFrameId) return;
+    repack<can::DRV_DriverControls>(frame, [k](auto& m) {
+      m.SelectorPosition = can::DRV_DriverControls::SelectorPositionValue::Manual;
+      m.PaddleDown = k >= 1000;
+    });
+  };
+  static_cast<void>(bench.run(0, 1001));
+  EXPECT_EQ(bench.tcu->diagnostics().scheduler_target, 1);
+}
+
+// An actuator that reports its own fault: LimpHome, its flag on TCU_Faults.
+TEST(TcuReactions, ActuatorsReportingAFaultAreLimpHome) {
+  Bench clutch;
+  clutch.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::CLU_ClutchStatus::kFrameId || k < 1000) return;
+    repack<can::CLU_ClutchStatus>(frame, [](auto& m) { m.ClutchFaultActive = true; });
+  };
+  StepResult r = clutch.run(0, 1100);
+  EXPECT_EQ(r.mode, OperatingMode::limp_home);
+  EXPECT_TRUE(r.faults.clutch_actuator);
+  Bench gear;
+  gear.car.tamper = [](hal::CanFrame& frame, std::uint32_t k) {
+    if (frame.id != can::GEA_GearStatus::kFrameId || k < 1000) return;
+    repack<can::GEA_GearStatus>(frame, [](auto& m) { m.GearFaultActive = true; });
+  };
+  r = gear.run(0, 1100);
+  EXPECT_EQ(r.mode, OperatingMode::limp_home);
+  EXPECT_TRUE(r.faults.gear_actuator);
 }
 
 // Time that runs backwards is not followed (the step keeps its last time) and counts as a
