@@ -91,7 +91,11 @@ TEST(Realtime, StepsOnItsClockReachesNormalAndReportsJitter) {
   EXPECT_TRUE(contains(out, " 0 frames stamped in its future")) << out;
   // Normal once the vehicle's messages are all there (the event log). Whether it stays there
   // depends on the host: on a loaded one UML may hold the plant longer than three cycles.
-  EXPECT_TRUE(contains(out, "s: mode Normal, gear 2, phase Drive, faults 0")) << out;
+  // A step late by more than half a period is reported (StepTiming) for a second, without a
+  // change of mode: Normal with no fault, or with that report alone.
+  EXPECT_TRUE(contains(out, "s: mode Normal, gear 2, phase Drive, faults 0") ||
+              contains(out, "s: mode Normal, gear 2, phase Drive, faults 1 (first: StepTiming"))
+      << out;
   EXPECT_TRUE(contains(out, "last status           : mode ")) << out;
   // TCU_ClutchCommand every step (its 2-ms cycle is shorter than the 4-ms step), TCU_Status
   // every 20 ms: 1000 and 200 in 4 s; at least a quarter of them, however late UML is.
