@@ -23,22 +23,12 @@
 #include "flyshift/firmware/fixed_point.hpp"
 #include "flyshift/firmware/numeric.hpp"
 #include "flyshift/firmware/observer.hpp"
+#include "scalar_test_support.hpp"
 
 namespace flyshift::firmware {
 namespace {
 
-struct ScalarName {
-  template <typename T>
-  static std::string GetName(int /*index*/) {
-    if constexpr (std::is_same_v<T, double>) {
-      return "double";
-    } else if constexpr (std::is_same_v<T, float>) {
-      return "float";
-    } else {
-      return "Q40_24";
-    }
-  }
-};
+using test::ScalarName;
 
 // The arithmetic error of one scalar: relative (floating point: a few units in the last place)
 // or absolute (fixed point: a few raw steps of 2^-24).

@@ -19,40 +19,14 @@
 #include "flyshift/firmware/fixed_point.hpp"
 #include "flyshift/firmware/numeric.hpp"
 #include "flyshift/firmware/scheduler.hpp"
+#include "scalar_test_support.hpp"
 
 namespace flyshift::firmware {
 namespace {
 
-struct ScalarName {
-  template <typename T>
-  static std::string GetName(int /*index*/) {
-    if constexpr (std::is_same_v<T, double>) {
-      return "double";
-    } else if constexpr (std::is_same_v<T, float>) {
-      return "float";
-    } else {
-      return "Q40_24";
-    }
-  }
-};
-
-// The next representable value above / below `value`: the finest step the scalar resolves.
-template <typename Scalar>
-Scalar next_above(Scalar value) {
-  if constexpr (std::is_floating_point_v<Scalar>) {
-    return std::nextafter(value, std::numeric_limits<Scalar>::infinity());
-  } else {
-    return Scalar::from_raw(value.raw() + 1);
-  }
-}
-template <typename Scalar>
-Scalar next_below(Scalar value) {
-  if constexpr (std::is_floating_point_v<Scalar>) {
-    return std::nextafter(value, -std::numeric_limits<Scalar>::infinity());
-  } else {
-    return Scalar::from_raw(value.raw() - 1);
-  }
-}
+using test::next_above;
+using test::next_below;
+using test::ScalarName;
 
 // The default ratios (calibration.hpp): the engine speed a paddle or kickdown would give in
 // another gear is engine_rpm * ratio(new) / ratio(engaged).

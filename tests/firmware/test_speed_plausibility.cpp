@@ -19,22 +19,12 @@
 #include "flyshift/firmware/fixed_point.hpp"
 #include "flyshift/firmware/numeric.hpp"
 #include "flyshift/firmware/speed_plausibility.hpp"
+#include "scalar_test_support.hpp"
 
 namespace flyshift::firmware {
 namespace {
 
-struct ScalarName {
-  template <typename T>
-  static std::string GetName(int /*index*/) {
-    if constexpr (std::is_same_v<T, double>) {
-      return "double";
-    } else if constexpr (std::is_same_v<T, float>) {
-      return "float";
-    } else {
-      return "Q40_24";
-    }
-  }
-};
+using test::ScalarName;
 
 // The speeds as the TCU passes them, in double (rad/s).
 struct Reading {
