@@ -39,6 +39,43 @@ RxSupervisor supervisor() {
   return s;
 }
 
+// ---- Recent E2E errors and a reconfiguration ---------------------------------------------
+
+// A bad CRC or a wrong sequence is "recent" for one timeout (three cycles) after it was seen,
+// whatever the lifetime counters say.
+TEST(RxSupervisionRecent, AnE2eErrorIsRecentForOneTimeout) {
+  RxSupervisor s = supervisor();
+  const std::int64_t t0 = 1'000 * kMs;
+  EXPECT_FALSE(s.recent_e2e_error(t0));
+  hal::CanFrame bad = frame_with_counter(1);
+  bad.data[0] ^= 0xFFU;  // the CRC
+  EXPECT_EQ(s.check<Message>(bad, t0), RxVerdict::bad_crc);
+  EXPECT_TRUE(s.recent_e2e_error(t0));
+  EXPECT_TRUE(s.recent_e2e_error(t0 + 3 * Message::kCycleTime_ms * kMs));
+  EXPECT_FALSE(s.recent_e2e_error(t0 + 3 * Message::kCycleTime_ms * kMs + 1));
+  // A wrong sequence counts too.
+  EXPECT_EQ(s.check<Message>(frame_with_counter(2), t0 + 100 * kMs), RxVerdict::accepted);
+  EXPECT_EQ(s.check<Message>(frame_with_counter(9), t0 + 105 * kMs), RxVerdict::wrong_sequence);
+  EXPECT_TRUE(s.recent_e2e_error(t0 + 110 * kMs));
+}
+
+// configure() makes a fresh supervisor: counters, the alive-counter reference and the E2E
+// history go (a restarted sender's first frame is judged as a new one would judge it).
+TEST(RxSupervisionRecent, ConfigureForgetsEverything) {
+  RxSupervisor s = supervisor();
+  EXPECT_EQ(s.check<Message>(frame_with_counter(5), 10 * kMs), RxVerdict::accepted);
+  hal::CanFrame bad = frame_with_counter(6);
+  bad.data[0] ^= 0xFFU;
+  EXPECT_EQ(s.check<Message>(bad, 15 * kMs), RxVerdict::bad_crc);
+  s.configure(Message::kCycleTime_ms, true);
+  EXPECT_EQ(s.counters().accepted, 0U);
+  EXPECT_EQ(s.counters().bad_crc, 0U);
+  EXPECT_FALSE(s.recent_e2e_error(15 * kMs));
+  EXPECT_FALSE(s.received_once());
+  // Counter 5 again: repeated for the old reference, accepted by a fresh one.
+  EXPECT_EQ(s.check<Message>(frame_with_counter(5), 20 * kMs), RxVerdict::accepted);
+}
+
 // ---- E2E properties, for every protected message of both contracts ----------------------
 
 // A valid frame of `M` (start values packed) with the alive counter `counter`.
