@@ -41,3 +41,10 @@ target_link_libraries(flyshift-test-firmware-models PRIVATE flyshift::firmware f
 gtest_discover_tests(flyshift-test-firmware-models TEST_PREFIX "firmware.")
 # The safety monitor's reaction table, speed plausibility and clutch tracking, as specifications.
 target_sources(flyshift-test-firmware-models PRIVATE test_safety_monitor.cpp test_speed_plausibility.cpp test_clutch_tracking.cpp)
+
+# The stages of Tcu::step (firmware/include/flyshift/firmware/tcu/), each as a unit. The step
+# clock, the monitor's inputs, mode arbitration and the output guard:
+add_executable(flyshift-test-firmware-stages
+  test_step_clock.cpp test_monitor_assembly.cpp test_mode_arbitration.cpp test_output_guard.cpp)
+target_link_libraries(flyshift-test-firmware-stages PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
+gtest_discover_tests(flyshift-test-firmware-stages TEST_PREFIX "firmware.")

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
 namespace flyshift::firmware {
@@ -29,6 +30,26 @@ template <typename Scalar>
   } else {
     return value.to_double();
   }
+}
+
+// rpm (CAN) to rad/s (the equations) and back, in the firmware's scalar.
+template <typename Scalar>
+[[nodiscard]] constexpr Scalar rpm_to_rad_s(Scalar rpm) {
+  return rpm * from_double<Scalar>(kRadSPerRpm);
+}
+template <typename Scalar>
+[[nodiscard]] constexpr Scalar rad_s_to_rpm(Scalar w_rad_s) {
+  return w_rad_s / from_double<Scalar>(kRadSPerRpm);
+}
+
+// Every value leaves the TCU finite: NaN and infinities (floating point only) become zero.
+template <typename Scalar>
+[[nodiscard]] constexpr Scalar finite_or_zero(Scalar value) {
+  if constexpr (std::is_floating_point_v<Scalar>) {
+    const Scalar huge = std::numeric_limits<Scalar>::max();
+    if (!(value >= -huge && value <= huge)) return Scalar{};
+  }
+  return value;
 }
 
 // A time interval in nanoseconds as seconds: from_double(ns * 1e-9). The whole milliseconds up
