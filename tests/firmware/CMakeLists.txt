@@ -48,3 +48,12 @@ add_executable(flyshift-test-firmware-stages
   test_step_clock.cpp test_monitor_assembly.cpp test_mode_arbitration.cpp test_output_guard.cpp)
 target_link_libraries(flyshift-test-firmware-stages PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
 gtest_discover_tests(flyshift-test-firmware-stages TEST_PREFIX "firmware.")
+# Receive and decode, encode and send, against the generated codecs:
+add_executable(flyshift-test-firmware-stages-can test_receive_stage.cpp test_transmit_stage.cpp)
+target_link_libraries(flyshift-test-firmware-stages-can PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
+gtest_discover_tests(flyshift-test-firmware-stages-can TEST_PREFIX "firmware.")
+# Signal conditioning and the shift machine stage (with a stub driveline model):
+add_executable(flyshift-test-firmware-stages-control test_signal_conditioning.cpp
+                                                     test_shift_machine_stage.cpp)
+target_link_libraries(flyshift-test-firmware-stages-control PRIVATE flyshift::firmware flyshift::warnings GTest::gtest_main)
+gtest_discover_tests(flyshift-test-firmware-stages-control TEST_PREFIX "firmware.")

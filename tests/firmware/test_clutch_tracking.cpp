@@ -1,11 +1,12 @@
 // ClutchTracking (clutch_tracking.hpp) as a specification, for each scalar the firmware is built
 // with (double, float, Q40_24). The unit is given, report by report, the capacity the clutch
 // actuator reports and the capacity of the TCU's model of the actuator driven by the commands
-// sent (tcu.cpp, condition()): apart by more than clutch_tracking_error_nm in every report for
-// clutch_tracking_time_s, timed by the reports' own timestamps, the actuator is stuck or slow
-// and faulty, latched until reset. Reports while no capacity is commanded are not judged.
-// Capacities and times are chosen exact in every scalar (integers, dyadic fractions), so that
-// the boundaries are the specification's to the last bit and the nanosecond.
+// sent (SignalConditioning, tcu/signal_conditioning.hpp): apart by more than
+// clutch_tracking_error_nm in every report for clutch_tracking_time_s, timed by the reports' own
+// timestamps, the actuator is stuck or slow and faulty, latched until reset. Reports while no
+// capacity is commanded are not judged. Capacities and times are chosen exact in every scalar
+// (integers, dyadic fractions), so that the boundaries are the specification's to the last bit and
+// the nanosecond.
 #include <gtest/gtest.h>
 
 #include <cmath>

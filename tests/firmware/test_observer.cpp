@@ -4,9 +4,9 @@
 // M w' = b of eqs. 11-20 with the clutch slipping or open and in neutral, and the locked
 // one-DOF eq. 26, with a known road grade, a known bias on the engine torque the ECU reports,
 // and (slipping) a transmitted clutch torque other than the capacity the actuator reports.
-// The observer sees what the TCU gives it (tcu.cpp, condition()): the speeds every 1-ms step,
-// a new output-speed sample every 10 ms (speeds_fresh, dt_since_sample_s), the reported
-// engine torque and clutch capacity. The model's parameters are the observer's own
+// The observer sees what the TCU gives it (SignalConditioning, tcu/signal_conditioning.hpp): the
+// speeds every 1-ms step, a new output-speed sample every 10 ms (speeds_fresh, dt_since_sample_s),
+// the reported engine torque and clutch capacity. The model's parameters are the observer's own
 // calibration, rounded to the scalar and read back, so that both sides use the same numbers.
 #include <gtest/gtest.h>
 

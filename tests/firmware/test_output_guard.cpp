@@ -102,6 +102,11 @@ TYPED_TEST(OutputGuardTest, AnActiveModeSendsThePositionOfACapacityAndOpenForNon
     this->q_.clutch_capacity_nm = TypeParam{};
     guard.run(mode, shift, this->q_);
     EXPECT_EQ(guard.clutch().control, ClutchControl::open);
+    // A negative capacity: Open, with 0 (not the negative value for the codec to saturate).
+    this->q_.clutch_capacity_nm = s<TypeParam>(-30.0);
+    guard.run(mode, shift, this->q_);
+    EXPECT_EQ(guard.clutch().control, ClutchControl::open);
+    EXPECT_EQ(guard.clutch().capacity_nm, TypeParam{});
     // The smallest capacity there is: a position.
     this->q_.clutch_capacity_nm = next_above(TypeParam{});
     guard.run(mode, shift, this->q_);

@@ -80,7 +80,10 @@ class OutputGuard {
 
   [[nodiscard]] ClutchCommand<Scalar> clutch() const {
     ClutchCommand<Scalar> command{};
-    command.capacity_nm = active() ? finite_or_zero(clutch_capacity_nm_) : Scalar{};
+    // Finite and not negative: a negative capacity left as Open with that value (the codec
+    // saturated it to 0).
+    command.capacity_nm =
+        active() ? max_of(finite_or_zero(clutch_capacity_nm_), Scalar{}) : Scalar{};
     if (mode_ == OperatingMode::init) {
       command.control = ClutchControl::hold;  // the car's state is not known yet
     } else if (!active() || !(Scalar{} < command.capacity_nm)) {

@@ -170,8 +170,9 @@ class ReceiveStage {
     } else if constexpr (std::is_same_v<Message, can::GEA_GearStatus>) {
       const auto gear = static_cast<int>(m.GearEngaged);
       s.gear_report_valid = gear >= 0 && gear <= kGearCount && !(gear != 0 && m.GearNeutral);
-      // An invalid report (two positions at once, no gear the box has) changes nothing: the
-      // last valid gear stands while the monitor reacts (LimpHome holds it).
+      // An invalid report (two positions at once, no gear the box has) leaves the engaged gear
+      // as last validly reported while the monitor reacts (LimpHome holds it); the report's
+      // flags are taken as they come.
       if (s.gear_report_valid) s.engaged_gear = gear;
       s.gear_neutral = m.GearNeutral;
       s.gear_synchronising = m.GearSynchronising;

@@ -184,8 +184,14 @@ class TransmitStage {
         static_cast<can::TCU_ClutchCommand::ClutchControlModeValue>(command.control);
     m.ClutchCapacityTarget_Nm = command.capacity_nm;
     m.ClutchPositionTarget_pct = clutch_position_pct(command.capacity_nm, calibration);
-    sent_.commanded = command.control != ClutchControl::hold;
-    sent_.capacity_nm = command.control == ClutchControl::position ? command.capacity_nm : Scalar{};
+    // Taken as sent only if it fits the caller's buffer (emit's one way to fail): the actuator
+    // model follows what the actuator got. Asked before emit: with emit's result as the
+    // condition the step cost a Cortex-M4F 25 instructions more.
+    if (written < to_send.size()) {
+      sent_.commanded = command.control != ClutchControl::hold;
+      sent_.capacity_nm =
+          command.control == ClutchControl::position ? command.capacity_nm : Scalar{};
+    }
     static_cast<void>(
         emit<can::TCU_ClutchCommand>(m, TxMessage::clutch_command, now_ns, to_send, written));
   }
