@@ -141,28 +141,34 @@ const std::array<Row, 22> kRows{{
      OperatingMode::safe_state,
      {.active_code = code_value(Code::ShiftTimeout), .count = 1},
      1},
+    // E2E rejections alone only give the code: no flag, no mode (the loss they cause does).
+    {"ECU E2E errors",
+     [](MonitorInputs& in) { in.ecu_e2e_errors = true; },
+     OperatingMode::normal,
+     {.active_code = code_value(Code::EcuE2E), .count = 1},
+     2},
     {"engine data lost",
      [](MonitorInputs& in) { in.engine_data_ok = false; },
      OperatingMode::limp_home,
      {.ecu_comms = true, .active_code = code_value(Code::EcuMessageLost), .count = 1},
-     2},
+     3},
     {"clutch status lost",
      [](MonitorInputs& in) { in.clutch_status_ok = false; },
      OperatingMode::limp_home,
      {.clutch_comms = true, .active_code = code_value(Code::ClutchMessageLost), .count = 1},
-     3},
+     4},
     {"clutch actuator fault",
      [](MonitorInputs& in) { in.clutch_fault = true; },
      OperatingMode::limp_home,
      {.clutch_actuator = true, .active_code = code_value(Code::ClutchActuatorFault), .count = 1},
-     4},
+     5},
     {"gear status lost",
      [](MonitorInputs& in) { in.gear_status_ok = false; },
      OperatingMode::limp_home,
      {.gear_comms = true, .active_code = code_value(Code::GearMessageLost), .count = 1},
-     5},
+     6},
     // A phase timeout is a gear fault (MonitorInputs::gear_fault: "reported by the actuator, or
-    // a phase timeout"; tcu.cpp sets both): one entry, the timeout's code.
+    // a phase timeout"; MonitorAssembly sets both): one entry, the timeout's code.
     {"gear engage timeout",
      [](MonitorInputs& in) {
        in.gear_fault = true;
@@ -170,32 +176,26 @@ const std::array<Row, 22> kRows{{
      },
      OperatingMode::limp_home,
      {.gear_actuator = true, .active_code = code_value(Code::GearEngageTimeout), .count = 1},
-     6},
+     7},
     {"gear actuator fault reported",
      [](MonitorInputs& in) { in.gear_fault = true; },
      OperatingMode::limp_home,
      {.gear_actuator = true, .active_code = code_value(Code::GearActuatorFault), .count = 1},
-     7},
+     8},
     {"output speed lost",
      [](MonitorInputs& in) { in.output_speed_ok = false; },
      OperatingMode::limp_home,
      {.speed_sensors = true, .active_code = code_value(Code::OutputSpeedLost), .count = 1},
-     8},
+     9},
     {"output speed implausible",
      [](MonitorInputs& in) { in.output_speed_plausible = false; },
      OperatingMode::limp_home,
      {.speed_sensors = true, .active_code = code_value(Code::SpeedPlausibility), .count = 1},
-     9},
+     10},
     {"engine status lost",
      [](MonitorInputs& in) { in.engine_status_ok = false; },
      OperatingMode::degraded,
      {.ecu_comms = true, .active_code = code_value(Code::EcuMessageLost), .count = 1},
-     10},
-    // E2E rejections alone only give the code: no flag, no mode (the loss they cause does).
-    {"ECU E2E errors",
-     [](MonitorInputs& in) { in.ecu_e2e_errors = true; },
-     OperatingMode::normal,
-     {.active_code = code_value(Code::EcuE2E), .count = 1},
      11},
     // The last shift aborted and recovered: reported, shifting goes on.
     {"shift aborted",
@@ -296,7 +296,7 @@ TEST(SafetyMonitor, EveryPairTakesTheSevererModeAndCodeAndAddsTheCounts) {
       const Row& a = kRows[i];
       const Row& b = kRows[j];
       // Both gear rows set gear_fault: with the timeout, it is the timeout's one entry (below).
-      if (a.severity == 6 && b.severity == 7) continue;
+      if (a.severity == 7 && b.severity == 8) continue;
       const OperatingMode mode = precedence(a.mode) >= precedence(b.mode) ? a.mode : b.mode;
       FaultReport expected{};
       for (const auto& [flag, name] : kFlags)
@@ -374,7 +374,7 @@ TEST(SafetyMonitor, SeverityLadderFromEverythingBad) {
   std::size_t entries = 0;
   for (const Row& row : kRows) {
     // Without the timeout row: its gear_fault would be the next row's (see the pair test).
-    if (row.severity != kNoEntry && row.severity != 6) by_severity[entries++] = &row;
+    if (row.severity != kNoEntry && row.severity != 7) by_severity[entries++] = &row;
   }
   ASSERT_EQ(entries, 19U);
   for (std::size_t first = 0; first < entries; ++first) {
@@ -383,14 +383,14 @@ TEST(SafetyMonitor, SeverityLadderFromEverythingBad) {
       by_severity[k]->spoil(in);
     const FaultReport faults = evaluate(in).faults;
     // The rows are listed in order of severity; the ladder relies on it.
-    ASSERT_EQ(by_severity[first]->severity, static_cast<int>(first + (first >= 6 ? 1 : 0)));
+    ASSERT_EQ(by_severity[first]->severity, static_cast<int>(first + (first >= 7 ? 1 : 0)));
     EXPECT_EQ(faults.active_code, by_severity[first]->report.active_code)
         << "most severe: " << by_severity[first]->input;
     EXPECT_EQ(faults.count, entries - first) << "most severe: " << by_severity[first]->input;
   }
 }
 
-// The gear actuator, as tcu.cpp drives it: a fault it reports, a phase timeout (which also
+// The gear actuator, as MonitorAssembly drives it: a fault it reports, a phase timeout (which also
 // sets gear_fault), or both: LimpHome and the gear_actuator flag each time, one entry, the
 // timeout's code when there is a timeout.
 TEST(SafetyMonitor, GearPhaseTimeoutIsOneGearFaultEntryWithItsOwnCode) {
@@ -416,7 +416,7 @@ TEST(SafetyMonitor, GearPhaseTimeoutIsOneGearFaultEntryWithItsOwnCode) {
 }
 
 // A gear engage timeout is a gear fault by itself (LimpHome, the gear actuator flagged), not
-// only when the caller also sets gear_fault (as tcu.cpp does).
+// only when the caller also sets gear_fault (as MonitorAssembly does).
 TEST(SafetyMonitor, GearEngageTimeoutAloneIsAGearFault) {
   MonitorInputs in = all_good();
   in.gear_engage_timeout = true;
@@ -426,16 +426,18 @@ TEST(SafetyMonitor, GearEngageTimeoutAloneIsAGearFault) {
       "gear engage timeout alone");
 }
 
-// DISABLED: EcuE2E can never be the active code as the TCU drives the monitor. tcu.cpp sets
-// ecu_e2e_errors only while the engine data is not rx_ok, which also makes engine_data_ok false;
-// kEngineDataLost (EcuMessageLost) is more severe than kEcuE2eErrors, so the code is always
-// EcuMessageLost, though the input exists "for the code only" (MonitorInputs). Expected here:
-// the E2E code names why the engine data is lost.
-TEST(SafetyMonitor, DISABLED_EngineDataLostThroughE2eErrorsIsCodedEcuE2e) {
+// ECU_EngineData lost through E2E rejections, as MonitorAssembly reports it (the E2E input
+// only while the message is lost): the E2E code names why; LimpHome and the ECU flag as for any
+// loss of the message; two entries.
+TEST(SafetyMonitor, EngineDataLostThroughE2eErrorsIsCodedEcuE2e) {
   MonitorInputs in = all_good();
   in.engine_data_ok = false;
   in.ecu_e2e_errors = true;
-  EXPECT_EQ(evaluate(in).faults.active_code, code_value(Code::EcuE2E));
+  expect_report(evaluate(in), OperatingMode::limp_home,
+                {.ecu_comms = true, .active_code = code_value(Code::EcuE2E), .count = 2},
+                "engine data lost through E2E errors");
+  in.ecu_e2e_errors = false;  // lost without E2E errors: a message lost
+  EXPECT_EQ(evaluate(in).faults.active_code, code_value(Code::EcuMessageLost));
 }
 
 TEST(SafetyMonitor, OperatingModeNamesAreTheDbcValueTableNames) {

@@ -18,7 +18,8 @@
 //              abort recovers (the clutch closes again on the gear the box has).
 //   Degraded   engine status (intervention acknowledgement) lost or the ECU reporting
 //              Degraded or worse: shifts continue clutch-only, no engine request. Driver
-//              controls lost: the last selector is kept, no shifts but protection; the
+//              controls lost: the last selector is kept, no shifts (no over-rev up shift
+//              either: the scheduler is told none is allowed); the
 //              selector implausible (undefined, or P/R at speed): the last plausible one is
 //              kept. Primary or flywheel speed lost or implausible: reported, shifting goes
 //              on (neither is needed by the observer or the sequencer).
@@ -120,11 +121,15 @@ struct MonitorOutputs {
 };
 
 namespace detail {
-// The conditions evaluate_safety judges, as bits of one word. Bits 0-18 are the fault
+// The conditions evaluate_safety judges, as bits of one word. Bits 0-19 are the fault
 // entries by severity (kFaultCodes[k] is entry k's code); the rest only decide the mode.
 enum FaultBit : unsigned {
   kCalibrationInvalid = 0,
   kSequencerSafeState,
+  // Before the loss it explains: ECU_EngineData lost through E2E rejections is coded EcuE2E
+  // (MonitorAssembly sets it only while the message is lost). Below kEngineDataLost it could
+  // never be the active code.
+  kEcuE2eErrors,
   kEngineDataLost,
   kClutchStatusLost,
   kClutchFault,
@@ -134,7 +139,6 @@ enum FaultBit : unsigned {
   kOutputSpeedLost,
   kOutputSpeedImplausible,
   kEngineStatusLost,
-  kEcuE2eErrors,
   kShiftAborted,
   kPrimarySpeedLost,
   kFlywheelSpeedLost,
@@ -153,16 +157,26 @@ using FaultCode = can::TCU_Faults::ActiveFaultCodeValue;  // the contract's code
   return static_cast<std::uint16_t>(code);
 }
 inline constexpr std::array<std::uint16_t, kFaultEntries> kFaultCodes = {
-    code_of(FaultCode::CalibrationInvalid),  code_of(FaultCode::ShiftTimeout),
-    code_of(FaultCode::EcuMessageLost),      code_of(FaultCode::ClutchMessageLost),
-    code_of(FaultCode::ClutchActuatorFault), code_of(FaultCode::GearMessageLost),
-    code_of(FaultCode::GearEngageTimeout),   code_of(FaultCode::GearActuatorFault),
-    code_of(FaultCode::OutputSpeedLost),     code_of(FaultCode::SpeedPlausibility),
-    code_of(FaultCode::EcuMessageLost),      code_of(FaultCode::EcuE2E),
-    code_of(FaultCode::ShiftTimeout),        code_of(FaultCode::PrimarySpeedLost),
-    code_of(FaultCode::FlywheelSpeedLost),   code_of(FaultCode::SpeedPlausibility),
-    code_of(FaultCode::DriverControlsLost),  code_of(FaultCode::DriverControlsLost),
-    code_of(FaultCode::ObserverDivergence),  code_of(FaultCode::StepTiming),
+    code_of(FaultCode::CalibrationInvalid),
+    code_of(FaultCode::ShiftTimeout),
+    code_of(FaultCode::EcuE2E),
+    code_of(FaultCode::EcuMessageLost),
+    code_of(FaultCode::ClutchMessageLost),
+    code_of(FaultCode::ClutchActuatorFault),
+    code_of(FaultCode::GearMessageLost),
+    code_of(FaultCode::GearEngageTimeout),
+    code_of(FaultCode::GearActuatorFault),
+    code_of(FaultCode::OutputSpeedLost),
+    code_of(FaultCode::SpeedPlausibility),
+    code_of(FaultCode::EcuMessageLost),
+    code_of(FaultCode::ShiftTimeout),
+    code_of(FaultCode::PrimarySpeedLost),
+    code_of(FaultCode::FlywheelSpeedLost),
+    code_of(FaultCode::SpeedPlausibility),
+    code_of(FaultCode::DriverControlsLost),
+    code_of(FaultCode::DriverControlsLost),
+    code_of(FaultCode::ObserverDivergence),
+    code_of(FaultCode::StepTiming),
 };
 [[nodiscard]] constexpr std::uint32_t fault_bit(FaultBit bit, bool present) {
   return static_cast<std::uint32_t>(present) << static_cast<unsigned>(bit);
