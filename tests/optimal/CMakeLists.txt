@@ -1,5 +1,6 @@
 add_executable(flyshift-test-optimal
-  test_interior_point.cpp)
+  test_interior_point.cpp
+  test_upshift_problem.cpp)
 target_link_libraries(flyshift-test-optimal PRIVATE flyshift::optimal GTest::gtest_main
                                                     flyshift::warnings)
 gtest_discover_tests(flyshift-test-optimal TEST_PREFIX "optimal." PROPERTIES LABELS unit)

@@ -5,7 +5,8 @@
 add_library(flyshift_optimal STATIC
   src/block_nlp.cpp
   src/interior_point.cpp
-  src/multiple_shooting.cpp)
+  src/multiple_shooting.cpp
+  src/upshift_problem.cpp)
 add_library(flyshift::optimal ALIAS flyshift_optimal)
 target_include_directories(flyshift_optimal PUBLIC include)
-target_link_libraries(flyshift_optimal PUBLIC flyshift::model Eigen3::Eigen PRIVATE flyshift::warnings)
+target_link_libraries(flyshift_optimal PUBLIC flyshift::model flyshift::firmware Eigen3::Eigen PRIVATE flyshift::warnings)

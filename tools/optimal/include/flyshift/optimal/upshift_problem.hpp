@@ -1,0 +1,127 @@
+// The optimal up shift i -> i+1 of the FAT on the plant model's equations (issue 14, item 1).
+//
+// Two phases, multiple-shot (multiple_shooting.hpp), solved by the interior-point method:
+//   1. ratio change, clutch open, gearbox in neutral: 2-DOF M w' = b with T_cl = 0 (eqs.
+//      11-20 via model::DrivelineEquations, tau = 0: the primary shaft is free). It lasts at
+//      least the gear actuator's disengage + synchronise + engage time at these speeds.
+//   2. engagement, new gear tau, clutch slipping: M w' = b with T_cl = capacity c (the slip
+//      w_e - tau w_l is kept >= 0 at the nodes, so the friction sign is fixed), ending in
+//      synchronism: slip = 0 and c between the torque the locked clutch must carry (eq. 26
+//      with the engine row, DrivelineEquations::locked_clutch_torque_nm) and that plus
+//      max_lockup_step_nm, so the clutch locks without a torque step.
+// The release of the old gear's clutch is taken as instantaneous (the shift starts with the
+// clutch open; at 4000 N m/s the real release of ~60 N m takes 15 ms).
+//
+// States (w_e, w_l, T_e, c) and controls (dT_e/dt, dc/dt): engine torque and capacity are
+// states, so their rate limits are bounds on the controls. Limits: T_e within
+// [max(drag(w_e), request_min), min(full_load(w_e), request_max)] (engine map and the
+// ECU's intervention limits, calibration.hpp); dT_e/dt within [-range/tau_fast,
+// range/tau_slow] (the ECU's torque lags as their fastest slopes); c in [0, hold capacity]
+// at the actuator's rate; w_e within [1000, fuel cut] rpm.
+//
+// Cost J = w_t T + w_gap int (max(0, T_out0 - T_out) / T_out0)^2 dt + w_E E_slip / 1 kJ
+//          + w_jerk int (dT_out/dt / T_out0)^2 dt,
+// with T_out = J_l w_l' + T_l the torque delivered to the vehicle (as tools/sim measures it),
+// T_out0 its value locked in the old gear before the shift. The gap is the squared positive
+// part: squared so that the depth the driver feels weighs more than a long shallow dip (and
+// the cost is C1 for the Newton method); positive part so that a surge above the torque
+// before the shift is not rewarded as "filling" (the jerk term prices it). The jerk term is
+// the output torque's rate as the controls drive it (J_l [M^-1 db/du u]_2), a proxy of the
+// vehicle's jerk that leaves out the slow change of the speeds.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "flyshift/model/configuration.hpp"
+#include "flyshift/optimal/interior_point.hpp"
+#include "flyshift/optimal/multiple_shooting.hpp"
+
+namespace flyshift::optimal {
+
+struct UpshiftStart {
+  int from_gear = 1;
+  double w_e_rad_s = 0.0;
+  double w_l_rad_s = 0.0;
+  double T_e_nm = 0.0;
+};
+
+// The paper's up-shift test at its shift point (§4): gear `from_gear` locked, engine at
+// upshift_rpm, engine torque the map's at `tvo` (steady throttle), flat road.
+[[nodiscard]] UpshiftStart paper_shift_point(const model::PlantConfiguration& configuration,
+                                             int from_gear, double upshift_rpm = 5000.0,
+                                             double tvo = 0.7);
+
+struct UpshiftWeights {
+  double time_per_s = 1.0;
+  double gap = 10.0;
+  double energy_per_kj = 0.1;
+  double jerk = 1e-4;
+};
+
+struct UpshiftSettings {
+  int intervals_per_phase = 12;
+  double max_lockup_step_nm = 20.0;
+  InteriorPointOptions solver{};
+};
+
+struct UpshiftSample {
+  double t_s = 0.0;
+  int phase = 0;  // 0 ratio change (clutch open), 1 engagement (slipping)
+  double w_e_rad_s = 0.0;
+  double w_l_rad_s = 0.0;
+  double w_f_rad_s = 0.0;
+  double T_e_nm = 0.0;
+  double T_cl_nm = 0.0;
+  double T_out_nm = 0.0;
+  double slip_rad_s = 0.0;
+};
+
+struct UpshiftResult {
+  InteriorPointReport report;
+  Eigen::VectorXd decision;  // for warm starts
+  double cost = 0.0;
+  double T_out_before_nm = 0.0;
+  double open_s = 0.0;  // phase 1
+  double slip_s = 0.0;  // phase 2
+  double duration_s = 0.0;
+  double gap_depth_pct = 0.0;    // max shortfall / T_out0 on a fine resimulation
+  double gap_length_s = 0.0;     // time below 90 % of T_out0
+  double gap_integral_s = 0.0;   // int (shortfall / T_out0)^2 dt
+  double clutch_energy_j = 0.0;  // int T_cl slip dt
+  double jerk_integral = 0.0;
+  std::vector<UpshiftSample> samples;  // fine resimulation, 1 ms
+};
+
+class UpshiftProblem {
+ public:
+  UpshiftProblem(const model::PlantConfiguration& configuration, const UpshiftStart& start,
+                 const UpshiftWeights& weights, const UpshiftSettings& settings);
+
+  // Solves from the default guess (clutch closed at a ramp, engine torque held) or from a
+  // previous decision vector of the same grid.
+  [[nodiscard]] UpshiftResult solve(const Eigen::VectorXd* warm_start = nullptr) const;
+  // The alternative start: engine torque cut to drag (the min_slip idea), for the test that
+  // the optimum does not depend on the start.
+  [[nodiscard]] Eigen::VectorXd torque_cut_guess() const;
+  [[nodiscard]] Eigen::VectorXd default_guess() const;
+  [[nodiscard]] double minimum_open_time_s() const { return open_min_s_; }
+  [[nodiscard]] double new_gear_ratio() const { return tau_new_; }
+
+ private:
+  [[nodiscard]] Eigen::VectorXd guess(double T_e_target_nm) const;
+  [[nodiscard]] UpshiftResult evaluate(const Eigen::VectorXd& decision) const;
+
+  model::PlantConfiguration configuration_;
+  UpshiftStart start_;
+  UpshiftWeights weights_;
+  UpshiftSettings settings_;
+  double tau_old_ = 0.0;
+  double tau_new_ = 0.0;
+  double open_min_s_ = 0.0;
+  double T_out0_nm_ = 0.0;
+  std::unique_ptr<MultipleShooting> shooting_;
+};
+
+}  // namespace flyshift::optimal

@@ -1,0 +1,311 @@
+#include "flyshift/optimal/upshift_problem.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "flyshift/firmware/calibration.hpp"
+#include "flyshift/model/driveline.hpp"
+#include "flyshift/model/engine.hpp"
+#include "flyshift/model/road_load.hpp"
+#include "flyshift/model/units.hpp"
+
+namespace flyshift::optimal {
+
+namespace {
+
+// Scaled units of the decision variables (O(1) values for the finite differences).
+constexpr double kSpeedScale_rad_s = 100.0;
+constexpr double kTorqueScale_nm = 100.0;
+constexpr double kRateScale_nm_s = 1000.0;
+constexpr double kMinEngineRpm = 1000.0;
+constexpr double kMaxPhaseS = 1.5;
+constexpr double kMinSlipPhaseS = 0.05;
+
+// The plant's equations for one phase: the project's model, not a re-derivation.
+struct PhaseModel {
+  model::DrivelineEquations equations;
+  model::RoadLoad road;
+  model::EngineParameters engine;
+  double tau = 0.0;  // 0: neutral, clutch open
+  bool slipping = false;
+  Eigen::Matrix2d inverse_mass = Eigen::Matrix2d::Identity();
+
+  struct Point {
+    Eigen::Vector2d w_dot;
+    double T_l_nm = 0.0;
+    double T_out_nm = 0.0;
+    double T_out_rate_nm_s = 0.0;
+    double slip_rad_s = 0.0;
+    double T_cl_nm = 0.0;
+  };
+
+  Point at(double w_e, double w_l, double T_e, double c, double T_e_rate, double c_rate) const {
+    Point p;
+    const double w_f = equations.flywheel_speed_rad_s(w_e, w_l);  // eq. 6
+    const double L_f = equations.spin_loss_nm(w_f);               // eq. 14
+    p.T_l_nm = road.torque_nm(w_l);                               // eq. 1
+    p.T_cl_nm = slipping ? c : 0.0;
+    p.w_dot = inverse_mass * equations.slipping_forces(tau, T_e, p.T_cl_nm, p.T_l_nm, L_f);
+    p.T_out_nm = equations.J_l * p.w_dot(1) + p.T_l_nm;
+    // b is linear in T_e (1, 0) and T_cl (-1, tau): the controls' share of dT_out/dt.
+    const Eigen::Vector2d b_rate(T_e_rate - (slipping ? c_rate : 0.0),
+                                 slipping ? tau * c_rate : 0.0);
+    p.T_out_rate_nm_s = equations.J_l * (inverse_mass * b_rate)(1);
+    p.slip_rad_s = slipping ? w_e - tau * w_l : 0.0;
+    return p;
+  }
+};
+
+double torque_upper_nm(const model::EngineParameters& engine, double request_max_nm, double w_e) {
+  return std::min(request_max_nm, model::full_load_torque_nm(engine, w_e));
+}
+double torque_lower_nm(const model::EngineParameters& engine, double request_min_nm, double w_e) {
+  return std::max(request_min_nm, model::drag_torque_nm(engine, w_e));
+}
+
+}  // namespace
+
+UpshiftStart paper_shift_point(const model::PlantConfiguration& configuration, int from_gear,
+                               double upshift_rpm, double tvo) {
+  UpshiftStart s;
+  s.from_gear = from_gear;
+  s.w_e_rad_s = model::rpm_to_rad_s(upshift_rpm);
+  s.w_l_rad_s =
+      s.w_e_rad_s / configuration.driveline.gear_ratios[static_cast<std::size_t>(from_gear - 1)];
+  s.T_e_nm = model::map_torque_nm(configuration.engine, s.w_e_rad_s, tvo);
+  return s;
+}
+
+UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
+                               const UpshiftStart& start, const UpshiftWeights& weights,
+                               const UpshiftSettings& settings)
+    : configuration_(configuration), start_(start), weights_(weights), settings_(settings) {
+  const firmware::Calibration<double> calibration{};
+  const auto& ratios = configuration.driveline.gear_ratios;
+  tau_old_ = ratios[static_cast<std::size_t>(start.from_gear - 1)];
+  tau_new_ = ratios[static_cast<std::size_t>(start.from_gear)];
+  const model::DrivelineEquations equations(configuration.driveline, configuration.vehicle);
+  const model::RoadLoad road(configuration.vehicle, configuration.slope);
+
+  // The gear must leave, be synchronised and go in while the clutch is open: the
+  // synchroniser brings the primary shaft from tau_old w_l to tau_new w_l.
+  const auto& gear = configuration.gear;
+  const double sync_s = gear.ideal_synchroniser ? 0.0
+                                                : equations.J_p * (tau_old_ - tau_new_) *
+                                                      start.w_l_rad_s / gear.synchroniser_torque_nm;
+  open_min_s_ = gear.disengage_time_s + sync_s + gear.engage_time_s;
+
+  // Output torque locked in the old gear (eq. 26): the reference of the gap.
+  {
+    const double w_f = equations.flywheel_speed_rad_s(start.w_e_rad_s, start.w_l_rad_s);
+    const double L_f = equations.spin_loss_nm(w_f);
+    const double T_l = road.torque_nm(start.w_l_rad_s);
+    const double w_l_dot = equations.locked_torque_nm(tau_old_, start.T_e_nm, T_l, L_f) /
+                           equations.locked_inertia_kg_m2(tau_old_);
+    T_out0_nm_ = equations.J_l * w_l_dot + T_l;
+  }
+
+  const double request_min_nm = calibration.engine_request_min_nm;
+  const double request_max_nm = calibration.engine_request_max_nm;
+  const double range_nm = request_max_nm - request_min_nm;
+  const double rise_nm_s = range_nm / configuration.engine.torque_time_constant_s;
+  const double fall_nm_s = range_nm / configuration.engine.fast_torque_time_constant_s;
+  const double capacity_max_nm = calibration.clutch_hold_capacity_nm;
+  const double capacity_rate_nm_s = calibration.clutch_actuator_rate_nm_s;
+
+  ShootingProblem problem;
+  problem.state_count = 4;
+  problem.control_count = 2;
+  problem.initial_state =
+      Eigen::Vector4d(start.w_e_rad_s / kSpeedScale_rad_s, start.w_l_rad_s / kSpeedScale_rad_s,
+                      start.T_e_nm / kTorqueScale_nm, 0.0);
+  problem.time_weight = weights.time_per_s;
+  problem.rk4_substeps = 2;
+  const double T0 = T_out0_nm_;
+  const UpshiftWeights w = weights;
+  const model::EngineParameters engine = configuration.engine;
+
+  for (int p = 0; p < 2; ++p) {
+    PhaseModel pm{
+        equations, road, engine, p == 0 ? 0.0 : tau_new_, p == 1, Eigen::Matrix2d::Identity()};
+    pm.inverse_mass = equations.slipping_mass_matrix(pm.tau).inverse();
+    Phase phase;
+    phase.intervals = settings.intervals_per_phase;
+    phase.duration_min_s = p == 0 ? open_min_s_ : kMinSlipPhaseS;
+    phase.duration_max_s = kMaxPhaseS;
+    phase.dynamics = [pm, T0, w](const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                                 Eigen::VectorXd& x_dot) {
+      const double T_e_rate = u(0) * kRateScale_nm_s;
+      const double c_rate = u(1) * kRateScale_nm_s;
+      const PhaseModel::Point pt =
+          pm.at(x(0) * kSpeedScale_rad_s, x(1) * kSpeedScale_rad_s, x(2) * kTorqueScale_nm,
+                x(3) * kTorqueScale_nm, T_e_rate, c_rate);
+      x_dot.resize(4);
+      x_dot << pt.w_dot(0) / kSpeedScale_rad_s, pt.w_dot(1) / kSpeedScale_rad_s,
+          T_e_rate / kTorqueScale_nm, c_rate / kTorqueScale_nm;
+      const double shortfall = std::max(0.0, T0 - pt.T_out_nm) / T0;
+      const double rate = pt.T_out_rate_nm_s / T0;
+      return w.gap * shortfall * shortfall + w.energy_per_kj * pt.T_cl_nm * pt.slip_rad_s / 1000.0 +
+             w.jerk * rate * rate;
+    };
+    phase.control_lower = Eigen::Vector2d(-fall_nm_s / kRateScale_nm_s,
+                                          p == 0 ? 0.0 : -capacity_rate_nm_s / kRateScale_nm_s);
+    phase.control_upper = Eigen::Vector2d(rise_nm_s / kRateScale_nm_s,
+                                          p == 0 ? 0.0 : capacity_rate_nm_s / kRateScale_nm_s);
+    phase.state_lower = Eigen::Vector4d(model::rpm_to_rad_s(kMinEngineRpm) / kSpeedScale_rad_s, 0.0,
+                                        request_min_nm / kTorqueScale_nm, 0.0);
+    phase.state_upper = Eigen::Vector4d(
+        model::rpm_to_rad_s(engine.fuel_cut_rpm) / kSpeedScale_rad_s, kInfinity,
+        request_max_nm / kTorqueScale_nm, p == 0 ? 0.0 : capacity_max_nm / kTorqueScale_nm);
+    // Engine torque within the map at the node's speed; in the engagement the slip >= 0.
+    const double tau = pm.tau;
+    phase.path.count = p == 0 ? 2 : 3;
+    phase.path.function = [engine, request_min_nm, request_max_nm, tau, p](const Eigen::VectorXd& x,
+                                                                           Eigen::VectorXd& g) {
+      const double w_e = x(0) * kSpeedScale_rad_s;
+      const double T_e = x(2) * kTorqueScale_nm;
+      g.resize(p == 0 ? 2 : 3);
+      g(0) = (T_e - torque_upper_nm(engine, request_max_nm, w_e)) / kTorqueScale_nm;
+      g(1) = (T_e - torque_lower_nm(engine, request_min_nm, w_e)) / kTorqueScale_nm;
+      if (p == 1) g(2) = (w_e - tau * x(1) * kSpeedScale_rad_s) / kSpeedScale_rad_s;
+    };
+    phase.path.lower = Eigen::Vector3d(-kInfinity, 0.0, 0.0).head(phase.path.count);
+    phase.path.upper = Eigen::Vector3d(0.0, kInfinity, kInfinity).head(phase.path.count);
+    problem.phases.push_back(phase);
+  }
+  // Synchronism, and a capacity that holds the locked clutch without a torque step.
+  const double tau = tau_new_;
+  problem.terminal.count = 2;
+  problem.terminal.function = [equations, road, tau](const Eigen::VectorXd& x, Eigen::VectorXd& g) {
+    const double w_e = x(0) * kSpeedScale_rad_s;
+    const double w_l = x(1) * kSpeedScale_rad_s;
+    const double T_e = x(2) * kTorqueScale_nm;
+    const double L_f = equations.spin_loss_nm(equations.flywheel_speed_rad_s(w_e, w_l));
+    const double w_l_dot = equations.locked_torque_nm(tau, T_e, road.torque_nm(w_l), L_f) /
+                           equations.locked_inertia_kg_m2(tau);
+    const double T_lock = equations.locked_clutch_torque_nm(tau, T_e, L_f, w_l_dot);
+    g.resize(2);
+    g << (w_e - tau * w_l) / kSpeedScale_rad_s, (x(3) * kTorqueScale_nm - T_lock) / kTorqueScale_nm;
+  };
+  problem.terminal.lower = Eigen::Vector2d(0.0, 0.0);
+  problem.terminal.upper = Eigen::Vector2d(0.0, settings.max_lockup_step_nm / kTorqueScale_nm);
+  shooting_ = std::make_unique<MultipleShooting>(std::move(problem));
+}
+
+Eigen::VectorXd UpshiftProblem::guess(double T_e_target_nm) const {
+  // Phase 1: the engine torque ramps to the target, integrated through the open-clutch
+  // dynamics; phase 2: the states move linearly to synchronism while the capacity ramps.
+  const ShootingProblem& p = shooting_->problem();
+  const int n = settings_.intervals_per_phase;
+  Trajectory t;
+  const double slip_guess_s = 0.4;
+  t.phase_duration_s = {open_min_s_, slip_guess_s};
+  Eigen::VectorXd x = p.initial_state;
+  const double T_e_rate =
+      std::clamp((T_e_target_nm - start_.T_e_nm) / open_min_s_, -2000.0, 2000.0) / kRateScale_nm_s;
+  for (int k = 0; k < n; ++k) {
+    t.x.push_back(x);
+    const Eigen::Vector2d u(T_e_rate, 0.0);
+    t.u.emplace_back(u);
+    Eigen::VectorXd next(4);
+    static_cast<void>(shooting_->integrate(0, x, u, open_min_s_, next));
+    x = next;
+  }
+  const Eigen::Vector4d x_open = x;
+  Eigen::Vector4d x_end = x_open;
+  x_end(0) = tau_new_ * x_open(1);
+  x_end(3) = std::max(0.5, x_open(2) * 1.2);
+  for (int k = 0; k <= n; ++k) {
+    const double s = static_cast<double>(k) / n;
+    t.x.emplace_back(Eigen::VectorXd((1.0 - s) * x_open + s * x_end));
+    t.u.emplace_back(
+        Eigen::Vector2d(0.0, (x_end(3) * kTorqueScale_nm / slip_guess_s) / kRateScale_nm_s));
+  }
+  t.x.erase(t.x.begin() + n);  // the shared node was pushed twice
+  t.u.erase(t.u.begin() + n);
+  return shooting_->pack(t);
+}
+
+Eigen::VectorXd UpshiftProblem::default_guess() const {
+  return guess(start_.T_e_nm);
+}
+
+Eigen::VectorXd UpshiftProblem::torque_cut_guess() const {
+  return guess(model::drag_torque_nm(configuration_.engine, start_.w_e_rad_s));
+}
+
+UpshiftResult UpshiftProblem::solve(const Eigen::VectorXd* warm_start) const {
+  Eigen::VectorXd z = warm_start != nullptr ? *warm_start : default_guess();
+  const InteriorPointReport report = solve_interior_point(shooting_->nlp(), z, settings_.solver);
+  UpshiftResult result = evaluate(z);
+  result.report = report;
+  result.cost = report.cost;
+  return result;
+}
+
+UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
+  UpshiftResult r;
+  r.decision = decision;
+  r.T_out_before_nm = T_out0_nm_;
+  const Trajectory t = shooting_->unpack(decision);
+  r.open_s = t.phase_duration_s[0];
+  r.slip_s = t.phase_duration_s[1];
+  r.duration_s = r.open_s + r.slip_s;
+  const model::DrivelineEquations equations(configuration_.driveline, configuration_.vehicle);
+  const model::RoadLoad road(configuration_.vehicle, configuration_.slope);
+  // Fine resimulation at 1 ms with the optimal controls (RK4 of the same equations).
+  constexpr double kSample_s = 1e-3;
+  const int n = settings_.intervals_per_phase;
+  double time_s = 0.0;
+  double min_T_out = T_out0_nm_;
+  Eigen::VectorXd x = t.x.front();
+  for (int k = 0; k < 2 * n; ++k) {
+    const int phase = k < n ? 0 : 1;
+    const double h = t.phase_duration_s[static_cast<std::size_t>(phase)] / n;
+    const int steps = std::max(1, static_cast<int>(std::ceil(h / kSample_s)));
+    PhaseModel pm{equations,
+                  road,
+                  configuration_.engine,
+                  phase == 0 ? 0.0 : tau_new_,
+                  phase == 1,
+                  equations.slipping_mass_matrix(phase == 0 ? 0.0 : tau_new_).inverse()};
+    const Eigen::VectorXd u = t.u[static_cast<std::size_t>(k)];
+    x = t.x[static_cast<std::size_t>(k)];  // restart at the node: the defects are ~0
+    for (int s = 0; s < steps; ++s) {
+      const double dt = h / steps;
+      const PhaseModel::Point pt =
+          pm.at(x(0) * kSpeedScale_rad_s, x(1) * kSpeedScale_rad_s, x(2) * kTorqueScale_nm,
+                x(3) * kTorqueScale_nm, u(0) * kRateScale_nm_s, u(1) * kRateScale_nm_s);
+      UpshiftSample sample;
+      sample.t_s = time_s;
+      sample.phase = phase;
+      sample.w_e_rad_s = x(0) * kSpeedScale_rad_s;
+      sample.w_l_rad_s = x(1) * kSpeedScale_rad_s;
+      sample.w_f_rad_s = equations.flywheel_speed_rad_s(sample.w_e_rad_s, sample.w_l_rad_s);
+      sample.T_e_nm = x(2) * kTorqueScale_nm;
+      sample.T_cl_nm = pt.T_cl_nm;
+      sample.T_out_nm = pt.T_out_nm;
+      sample.slip_rad_s = pt.slip_rad_s;
+      r.samples.push_back(sample);
+      const double shortfall = std::max(0.0, T_out0_nm_ - pt.T_out_nm) / T_out0_nm_;
+      r.gap_integral_s += shortfall * shortfall * dt;
+      if (pt.T_out_nm < 0.9 * T_out0_nm_) r.gap_length_s += dt;
+      min_T_out = std::min(min_T_out, pt.T_out_nm);
+      r.clutch_energy_j += pt.T_cl_nm * pt.slip_rad_s * dt;
+      const double rate = pt.T_out_rate_nm_s / T_out0_nm_;
+      r.jerk_integral += rate * rate * dt;
+      Eigen::VectorXd next(4);
+      // One RK4 step of dt through the shooting's integrator (one interval of length dt).
+     // integrate() covers duration / intervals: pass dt * n for one step of dt.
+      static_cast<void>(shooting_->integrate(phase, x, u, dt * n, next));
+      x = next;
+      time_s += dt;
+    }
+  }
+  r.gap_depth_pct = 100.0 * std::max(0.0, T_out0_nm_ - min_T_out) / T_out0_nm_;
+  return r;
+}
+
+}  // namespace flyshift::optimal
