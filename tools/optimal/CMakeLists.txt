@@ -10,3 +10,7 @@ add_library(flyshift_optimal STATIC
 add_library(flyshift::optimal ALIAS flyshift_optimal)
 target_include_directories(flyshift_optimal PUBLIC include)
 target_link_libraries(flyshift_optimal PUBLIC flyshift::model flyshift::firmware Eigen3::Eigen PRIVATE flyshift::warnings)
+
+find_package(CLI11 REQUIRED)
+add_executable(flyshift-optimal src/main.cpp)
+target_link_libraries(flyshift-optimal PRIVATE flyshift::optimal CLI11::CLI11 flyshift::warnings)

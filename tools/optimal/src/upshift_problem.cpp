@@ -223,8 +223,7 @@ Eigen::VectorXd UpshiftProblem::guess(double T_e_target_nm) const {
     t.u.emplace_back(
         Eigen::Vector2d(0.0, (x_end(3) * kTorqueScale_nm / slip_guess_s) / kRateScale_nm_s));
   }
-  t.x.erase(t.x.begin() + n);  // the shared node was pushed twice
-  t.u.erase(t.u.begin() + n);
+  t.u.pop_back();  // one control per interval; the last node has none
   return shooting_->pack(t);
 }
 
@@ -298,7 +297,7 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
       r.jerk_integral += rate * rate * dt;
       Eigen::VectorXd next(4);
       // One RK4 step of dt through the shooting's integrator (one interval of length dt).
-     // integrate() covers duration / intervals: pass dt * n for one step of dt.
+      // integrate() covers duration / intervals: pass dt * n for one step of dt.
       static_cast<void>(shooting_->integrate(phase, x, u, dt * n, next));
       x = next;
       time_s += dt;
