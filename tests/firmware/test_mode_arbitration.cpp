@@ -25,6 +25,14 @@ MonitorInputs healthy() {
   return m;
 }
 
+// ModeArbitration::run is always_inline (with evaluate_safety, for the step's cost): called from
+// one place here, its branches are counted once by the coverage report, not at every call.
+[[gnu::noinline]] const Arbitration& arbitrate(ModeArbitration& arbitration,
+                                               const MonitorInputs& monitor, Selector selector,
+                                               bool gear_fault_reported) {
+  return arbitration.run(monitor, selector, gear_fault_reported);
+}
+
 MonitorInputs limp_home_for_engine_data() {
   MonitorInputs m = healthy();
   m.engine_data_ok = false;
@@ -42,7 +50,7 @@ TEST(ModeArbitration, TheVerdictIsTheMonitors) {
                                     OperatingMode::degraded, OperatingMode::init,
                                     OperatingMode::safe_state};
   for (std::size_t k = 0; k < std::size(inputs); ++k) {
-    const Arbitration& a = arbitration.run(inputs[k], Selector::drive, false);
+    const Arbitration& a = arbitrate(arbitration, inputs[k], Selector::drive, false);
     const MonitorOutputs verdict = evaluate_safety(inputs[k]);
     EXPECT_EQ(a.verdict.mode, expected[k]) << k;
     EXPECT_EQ(a.verdict.mode, verdict.mode);
@@ -60,18 +68,19 @@ TEST(ModeArbitration, ShiftsStartOnlyInNormalAndDegraded) {
   init.all_received_once = false;
   MonitorInputs safe = healthy();
   safe.sequencer_safe_state = true;
-  EXPECT_TRUE(arbitration.run(healthy(), Selector::drive, false).shifts_allowed);
-  EXPECT_TRUE(arbitration.run(degraded, Selector::drive, false).shifts_allowed);
-  EXPECT_FALSE(arbitration.run(limp_home_for_engine_data(), Selector::drive, false).shifts_allowed);
-  EXPECT_FALSE(arbitration.run(init, Selector::drive, false).shifts_allowed);
-  EXPECT_FALSE(arbitration.run(safe, Selector::drive, false).shifts_allowed);
+  EXPECT_TRUE(arbitrate(arbitration, healthy(), Selector::drive, false).shifts_allowed);
+  EXPECT_TRUE(arbitrate(arbitration, degraded, Selector::drive, false).shifts_allowed);
+  EXPECT_FALSE(
+      arbitrate(arbitration, limp_home_for_engine_data(), Selector::drive, false).shifts_allowed);
+  EXPECT_FALSE(arbitrate(arbitration, init, Selector::drive, false).shifts_allowed);
+  EXPECT_FALSE(arbitrate(arbitration, safe, Selector::drive, false).shifts_allowed);
 }
 
 TEST(ModeArbitration, TheSelectorIsUnknownUntilReported) {
   ModeArbitration arbitration;
   MonitorInputs no_controls = healthy();
   no_controls.driver_controls_ok = false;
-  const Arbitration& a = arbitration.run(no_controls, Selector::drive, false);
+  const Arbitration& a = arbitrate(arbitration, no_controls, Selector::drive, false);
   EXPECT_EQ(a.selector, Selector::unknown);
   EXPECT_FALSE(a.drive_selected);
 }
@@ -80,7 +89,7 @@ TEST(ModeArbitration, APlausibleSelectorIsObeyed) {
   ModeArbitration arbitration;
   for (const Selector selector :
        {Selector::park, Selector::reverse, Selector::neutral, Selector::drive, Selector::manual}) {
-    const Arbitration& a = arbitration.run(healthy(), selector, false);
+    const Arbitration& a = arbitrate(arbitration, healthy(), selector, false);
     EXPECT_EQ(a.selector, selector);
     EXPECT_EQ(a.drive_selected, selector == Selector::drive || selector == Selector::manual);
   }
@@ -88,30 +97,31 @@ TEST(ModeArbitration, APlausibleSelectorIsObeyed) {
 
 TEST(ModeArbitration, AnImplausibleSelectorLeavesTheLastPlausibleOne) {
   ModeArbitration arbitration;
-  static_cast<void>(arbitration.run(healthy(), Selector::drive, false));
+  static_cast<void>(arbitrate(arbitration, healthy(), Selector::drive, false));
   MonitorInputs implausible = healthy();
   implausible.selector_plausible = false;  // e.g. Park at speed
-  const Arbitration& a = arbitration.run(implausible, Selector::park, false);
+  const Arbitration& a = arbitrate(arbitration, implausible, Selector::park, false);
   EXPECT_EQ(a.selector, Selector::drive);
   EXPECT_TRUE(a.drive_selected);
 }
 
 TEST(ModeArbitration, LostDriverControlsLeaveTheLastSelector) {
   ModeArbitration arbitration;
-  static_cast<void>(arbitration.run(healthy(), Selector::manual, false));
+  static_cast<void>(arbitrate(arbitration, healthy(), Selector::manual, false));
   MonitorInputs lost = healthy();
   lost.driver_controls_ok = false;
   // The signals keep the last frame's selector; even a different value is not obeyed.
-  EXPECT_EQ(arbitration.run(lost, Selector::neutral, false).selector, Selector::manual);
-  EXPECT_EQ(arbitration.run(healthy(), Selector::neutral, false).selector, Selector::neutral);
+  EXPECT_EQ(arbitrate(arbitration, lost, Selector::neutral, false).selector, Selector::manual);
+  EXPECT_EQ(arbitrate(arbitration, healthy(), Selector::neutral, false).selector,
+            Selector::neutral);
 }
 
 TEST(ModeArbitration, FeedbackIsUsableOutsideLimpHome) {
   ModeArbitration arbitration;
   MonitorInputs degraded = healthy();
   degraded.driver_controls_ok = false;
-  EXPECT_TRUE(arbitration.run(healthy(), Selector::drive, true).feedback_ok);
-  EXPECT_TRUE(arbitration.run(degraded, Selector::drive, true).feedback_ok);
+  EXPECT_TRUE(arbitrate(arbitration, healthy(), Selector::drive, true).feedback_ok);
+  EXPECT_TRUE(arbitrate(arbitration, degraded, Selector::drive, true).feedback_ok);
 }
 
 TEST(ModeArbitration, InLimpHomeFeedbackNeedsEverySpeedAndActuatorReport) {
@@ -120,11 +130,11 @@ TEST(ModeArbitration, InLimpHomeFeedbackNeedsEverySpeedAndActuatorReport) {
   MonitorInputs timed_out = healthy();
   timed_out.gear_fault = true;
   timed_out.gear_engage_timeout = true;
-  const Arbitration& a = arbitration.run(timed_out, Selector::drive, false);
+  const Arbitration& a = arbitrate(arbitration, timed_out, Selector::drive, false);
   ASSERT_EQ(a.verdict.mode, OperatingMode::limp_home);
   EXPECT_TRUE(a.feedback_ok);
   // The actuator's own fault report, each lost message and a fault of the clutch: not.
-  EXPECT_FALSE(arbitration.run(timed_out, Selector::drive, true).feedback_ok);
+  EXPECT_FALSE(arbitrate(arbitration, timed_out, Selector::drive, true).feedback_ok);
   bool MonitorInputs::*const needed[] = {
       &MonitorInputs::engine_data_ok,         &MonitorInputs::clutch_status_ok,
       &MonitorInputs::gear_status_ok,         &MonitorInputs::output_speed_ok,
@@ -133,13 +143,13 @@ TEST(ModeArbitration, InLimpHomeFeedbackNeedsEverySpeedAndActuatorReport) {
   for (bool MonitorInputs::*input : needed) {
     MonitorInputs m = healthy();
     m.*input = false;
-    const Arbitration& lost = arbitration.run(m, Selector::drive, false);
+    const Arbitration& lost = arbitrate(arbitration, m, Selector::drive, false);
     ASSERT_EQ(lost.verdict.mode, OperatingMode::limp_home);
     EXPECT_FALSE(lost.feedback_ok);
   }
   MonitorInputs clutch = healthy();
   clutch.clutch_fault = true;
-  EXPECT_FALSE(arbitration.run(clutch, Selector::drive, false).feedback_ok);
+  EXPECT_FALSE(arbitrate(arbitration, clutch, Selector::drive, false).feedback_ok);
 }
 
 }  // namespace
