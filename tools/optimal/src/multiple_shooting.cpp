@@ -21,7 +21,9 @@ MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move
   int n = duration_offset_ + static_cast<int>(problem_.phases.size());
   path_slack_offset_.assign(static_cast<std::size_t>(node_count_), -1);
   for (int node = 1; node < node_count_; ++node) {
-    const Phase& phase = problem_.phases[static_cast<std::size_t>(interval_phase_[node - 1])];
+    const Phase& phase =
+        problem_
+            .phases[static_cast<std::size_t>(interval_phase_[static_cast<std::size_t>(node - 1)])];
     if (phase.path.count > 0) {
       path_slack_offset_[static_cast<std::size_t>(node)] = n;
       n += phase.path.count;
@@ -37,7 +39,9 @@ MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move
   nlp_.lower.head(nx) = problem_.initial_state;
   nlp_.upper.head(nx) = problem_.initial_state;
   for (int node = 1; node < node_count_; ++node) {
-    const Phase& phase = problem_.phases[static_cast<std::size_t>(interval_phase_[node - 1])];
+    const Phase& phase =
+        problem_
+            .phases[static_cast<std::size_t>(interval_phase_[static_cast<std::size_t>(node - 1)])];
     nlp_.lower.segment(state_index(node), nx) = phase.state_lower;
     nlp_.upper.segment(state_index(node), nx) = phase.state_upper;
     const int slack = path_slack_offset_[static_cast<std::size_t>(node)];
@@ -47,7 +51,8 @@ MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move
     }
   }
   for (int k = 0; k < intervals; ++k) {
-    const Phase& phase = problem_.phases[static_cast<std::size_t>(interval_phase_[k])];
+    const Phase& phase =
+        problem_.phases[static_cast<std::size_t>(interval_phase_[static_cast<std::size_t>(k)])];
     nlp_.lower.segment(control_index(k), nu) = phase.control_lower;
     nlp_.upper.segment(control_index(k), nu) = phase.control_upper;
   }
@@ -62,7 +67,7 @@ MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move
 
   // Interval blocks: [x_k, u_k, T_p | x_{k+1}], nonlinear in the first nx + nu + 1.
   for (int k = 0; k < intervals; ++k) {
-    const int p = interval_phase_[k];
+    const int p = interval_phase_[static_cast<std::size_t>(k)];
     Block block;
     for (int i = 0; i < nx; ++i)
       block.variables.push_back(state_index(k) + i);
@@ -85,7 +90,9 @@ MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move
   for (int node = 1; node < node_count_; ++node) {
     const int slack = path_slack_offset_[static_cast<std::size_t>(node)];
     if (slack < 0) continue;
-    const Phase& phase = problem_.phases[static_cast<std::size_t>(interval_phase_[node - 1])];
+    const Phase& phase =
+        problem_
+            .phases[static_cast<std::size_t>(interval_phase_[static_cast<std::size_t>(node - 1)])];
     const int count = phase.path.count;
     Block block;
     for (int i = 0; i < nx; ++i)
@@ -137,7 +144,10 @@ double MultipleShooting::integrate(int phase, const Eigen::VectorXd& x0, const E
   const int steps = problem_.rk4_substeps;
   const double h = duration_s / (ph.intervals * steps);
   const int nx = problem_.state_count;
-  Eigen::VectorXd k1(nx), k2(nx), k3(nx), k4(nx);
+  Eigen::VectorXd k1(nx);
+  Eigen::VectorXd k2(nx);
+  Eigen::VectorXd k3(nx);
+  Eigen::VectorXd k4(nx);
   x1 = x0;
   double cost = 0.0;
   for (int s = 0; s < steps; ++s) {
@@ -167,7 +177,9 @@ Eigen::VectorXd MultipleShooting::pack(const Trajectory& trajectory) const {
   for (int node = 1; node < node_count_; ++node) {
     const int slack = path_slack_offset_[static_cast<std::size_t>(node)];
     if (slack < 0) continue;
-    const Phase& phase = problem_.phases[static_cast<std::size_t>(interval_phase_[node - 1])];
+    const Phase& phase =
+        problem_
+            .phases[static_cast<std::size_t>(interval_phase_[static_cast<std::size_t>(node - 1)])];
     Eigen::VectorXd g(phase.path.count);
     phase.path.function(trajectory.x[static_cast<std::size_t>(node)], g);
     z.segment(slack, phase.path.count) = g;
@@ -180,7 +192,8 @@ Eigen::VectorXd MultipleShooting::pack(const Trajectory& trajectory) const {
   return z;
 }
 
-Trajectory MultipleShooting::unpack(const Eigen::VectorXd& z) const {
+Trajectory MultipleShooting::unpack(const Eigen::VectorXd& decision) const {
+  const Eigen::VectorXd& z = decision;
   const int nx = problem_.state_count;
   const int nu = problem_.control_count;
   Trajectory t;
