@@ -109,6 +109,37 @@ TEST(InteriorPoint, ConvergesToTheSameOptimumFromDifferentStarts) {
   EXPECT_NEAR(durations[2], 2.0, 1e-3);
 }
 
+// Wächter & Biegler's counter-example ("Failure of global convergence for a class of
+// interior point methods", Math. Program. 88, 2000): min x1 s.t. x1^2 - x2 - 1 = 0,
+// x1 - x3 - 1/2 = 0, x2, x3 >= 0, from (-2, 1, 1). Newton steps that keep x2, x3 > 0 and
+// satisfy the linearised constraints do not exist near the start, so a line search on
+// any merit function stalls at an infeasible point; the filter method's restoration phase
+// leaves it. The optimum is (1, 0, 1/2).
+TEST(InteriorPoint, SolvesWaechterBieglerCounterExampleThroughRestoration) {
+  BlockNlp nlp;
+  nlp.lower = Eigen::Vector3d(-kInfinity, 0.0, 0.0);
+  nlp.upper = Eigen::Vector3d::Constant(kInfinity);
+  Block block;
+  block.variables = {0, 1, 2};
+  block.nonlinear_count = 1;
+  block.constraint_count = 2;
+  block.evaluate = [](const Eigen::VectorXd& z, Eigen::VectorXd& c) {
+    c << z(0) * z(0) - z(1) - 1.0, z(0) - z(2) - 0.5;
+    return z(0);
+  };
+  nlp.blocks.push_back(block);
+  Eigen::VectorXd x = Eigen::Vector3d(-2.0, 1.0, 1.0);
+  InteriorPointOptions options;
+  options.verbose = std::getenv("FLYSHIFT_OPTIMAL_VERBOSE") != nullptr;
+  const InteriorPointReport report = solve_interior_point(nlp, x, options);
+  ASSERT_TRUE(report.converged) << "primal " << report.primal_infeasibility << " after "
+                                << report.iterations;
+  EXPECT_GT(report.restoration_iterations, 0);
+  EXPECT_NEAR(x(0), 1.0, 1e-6);
+  EXPECT_NEAR(x(1), 0.0, 1e-6);
+  EXPECT_NEAR(x(2), 0.5, 1e-6);
+}
+
 // An infeasible problem (the end cannot be reached in the allowed time) is not reported
 // as converged: the test that the convergence check can fail.
 TEST(InteriorPoint, DoesNotReportConvergenceOnAnInfeasibleProblem) {

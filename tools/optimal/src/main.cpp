@@ -1,7 +1,7 @@
 // flyshift-optimal: the optimal-control bound of the paper's up shifts (issue 14, item 1).
 //
 //   flyshift-optimal front [--shift 1-2|2-3|all] [--energy-weights a,b,...] [--w-time W]
-//                          [--w-gap W] [--w-jerk W] [--intervals N] [--csv DIR]
+//                          [--w-gap W] [--w-jerk W] [--intervals N] [--csv DIR] [--verbose]
 //
 // For each shift, from the paper's shift point (5000 rpm, TVO 0.7, flat: paper_shift_point),
 // it solves the up-shift problem for each clutch-energy weight (each from the same default
@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   flyshift::optimal::UpshiftWeights weights;
   int intervals = 16;
   std::string csv_dir;
+  bool verbose = false;
   front->add_option("--shift", shift, "1-2, 2-3 or all")
       ->check(CLI::IsMember({"1-2", "2-3", "all"}));
   front->add_option("--energy-weights", energy_weights, "w_E per kJ, ascending")->delimiter(',');
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   front->add_option("--intervals", intervals, "shooting intervals per phase")
       ->check(CLI::Range(4, 60));
   front->add_option("--csv", csv_dir, "directory for the optimal trajectories");
+  front->add_flag("--verbose", verbose, "the solver's iterations on stderr");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -83,6 +85,7 @@ int main(int argc, char** argv) {
   for (const int from : from_gears) {
     flyshift::optimal::UpshiftSettings settings;
     settings.intervals_per_phase = intervals;
+    settings.solver.verbose = verbose;
     const auto start = flyshift::optimal::paper_shift_point(config, from);
     std::printf("shift %d-%d from %.0f rpm, T_e %.1f N m (w_t %.3g, w_gap %.3g, w_jerk %.3g)\n",
                 from, from + 1, start.w_e_rad_s * 30.0 / 3.14159265358979, start.T_e_nm,

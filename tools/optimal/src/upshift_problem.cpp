@@ -8,6 +8,7 @@
 #include "flyshift/firmware/calibration.hpp"
 #include "flyshift/model/driveline.hpp"
 #include "flyshift/model/engine.hpp"
+#include "flyshift/model/plant.hpp"
 #include "flyshift/model/road_load.hpp"
 #include "flyshift/model/units.hpp"
 
@@ -305,6 +306,130 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
   }
   r.gap_depth_pct = 100.0 * std::max(0.0, T_out0_nm_ - min_T_out) / T_out0_nm_;
   return r;
+}
+
+UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, double settle_s) const {
+  UpshiftReplay replay;
+  const Trajectory t = shooting_->unpack(result.decision);
+  const int n = settings_.intervals_per_phase;
+  const double horizon_s = t.t_s.back();
+  const double open_s = t.phase_duration_s[0];
+  const firmware::Calibration<double> calibration{};
+
+  model::PlantConfiguration configuration = configuration_;
+  configuration.ideal_actuators = true;
+  model::Plant plant(configuration);
+  // Locked in the old gear at the shift point; the throttle that gives the start's torque
+  // (the "set" intervention overrides it from the first step on).
+  const model::EngineParameters& engine = configuration.engine;
+  const double drag = model::drag_torque_nm(engine, start_.w_e_rad_s);
+  const double full = model::full_load_torque_nm(engine, start_.w_e_rad_s);
+  model::InitialCondition initial;
+  initial.gear = start_.from_gear;
+  initial.v_kmh = model::m_s_to_kmh(start_.w_l_rad_s * configuration.vehicle.wheel_radius_m /
+                                    configuration.vehicle.final_drive_ratio);
+  initial.tvo = std::clamp((start_.T_e_nm - drag) / (full - drag), 0.0, 1.0);
+  initial.clutch_capacity_nm = calibration.clutch_hold_capacity_nm;
+  plant.reset(initial);
+
+  // The optimal controls at time s: T_e and c are states with piecewise-constant rates.
+  auto controls_at = [&](double s, double& T_e_nm, double& c_nm) {
+    const double clamped = std::min(s, horizon_s);
+    const auto last = static_cast<std::size_t>(2 * n - 1);  // the last interval
+    std::size_t kk = 0;
+    while (kk < last && t.t_s[kk + 1] <= clamped)
+      ++kk;
+    const double into_s = clamped - t.t_s[kk];
+    T_e_nm =
+        (t.x[kk](2) + t.u[kk](0) * kRateScale_nm_s / kTorqueScale_nm * into_s) * kTorqueScale_nm;
+    c_nm = (t.x[kk](3) + t.u[kk](1) * kRateScale_nm_s / kTorqueScale_nm * into_s) * kTorqueScale_nm;
+  };
+
+  const double dt = configuration.step_s;
+  const double metres_per_rad =
+      configuration.vehicle.wheel_radius_m / configuration.vehicle.final_drive_ratio;
+  const model::DrivelineEquations equations(configuration.driveline, configuration.vehicle);
+  const auto steps = static_cast<long long>(std::ceil((horizon_s + settle_s) / dt));
+  const long long sample_every = std::max(1LL, std::llround(1e-3 / dt));
+  const double clutch_loss_start_j = plant.output().truth.energy.clutch_loss_j;
+  double min_T_out = result.T_out_before_nm;
+  replay.min_engine_rpm = kInfinity;
+  replay.max_engine_rpm = 0.0;
+  replay.min_engagement_slip_rad_s = kInfinity;
+  std::size_t next_node = 1;
+  model::PlantTruth previous = plant.output().truth;
+  for (long long step = 0; step < steps; ++step) {
+    const double now_s = static_cast<double>(step) * dt;
+    double T_e_nm = 0.0;
+    double c_nm = 0.0;
+    controls_at(now_s + 0.5 * dt, T_e_nm, c_nm);  // the midpoint of the step
+    model::PlantInputs inputs;
+    inputs.tvo = initial.tvo;
+    inputs.gear_command = now_s + 0.5 * dt < open_s ? 0 : start_.from_gear + 1;
+    inputs.clutch_capacity_command_nm = inputs.gear_command == 0 ? 0.0 : c_nm;
+    inputs.intervention = {model::InterventionMode::set, T_e_nm, false};
+    const model::PlantTruth& truth = plant.step(inputs).truth;
+    const double end_s = now_s + dt;
+
+    replay.max_engine_torque_error_nm =
+        std::max(replay.max_engine_torque_error_nm, std::abs(truth.T_e_nm - T_e_nm));
+    const double rpm = model::rad_s_to_rpm(truth.speeds.w_e_rad_s);
+    replay.min_engine_rpm = std::min(replay.min_engine_rpm, rpm);
+    replay.max_engine_rpm = std::max(replay.max_engine_rpm, rpm);
+    replay.fuel_cut = replay.fuel_cut || truth.fuel_cut;
+    const bool locked = truth.clutch_state == model::ClutchState::locked;
+    const double slip = truth.speeds.w_e_rad_s - truth.speeds.w_p_rad_s;
+    const double T_out = equations.J_l * truth.a_m_s2 / metres_per_rad + truth.T_l_nm;
+    if (end_s <= horizon_s + 0.5 * dt) {
+      min_T_out = std::min(min_T_out, T_out);
+      replay.clutch_energy_j = truth.energy.clutch_loss_j - clutch_loss_start_j;
+      replay.slip_at_end_rad_s = slip;
+    }
+    if (inputs.gear_command != 0 && replay.lock_time_s < 0.0) {
+      if (locked) {
+        replay.lock_time_s = end_s;
+        replay.stays_locked = true;
+      } else {
+        replay.min_engagement_slip_rad_s = std::min(replay.min_engagement_slip_rad_s, slip);
+      }
+    } else if (replay.lock_time_s >= 0.0 && !locked) {
+      replay.stays_locked = false;
+    }
+    // The nodes passed in this step: the plant's speeds interpolated to the node's time.
+    while (next_node < t.t_s.size() && t.t_s[next_node] <= end_s) {
+      const double s = (t.t_s[next_node] - now_s) / dt;
+      const double w_e =
+          previous.speeds.w_e_rad_s + s * (truth.speeds.w_e_rad_s - previous.speeds.w_e_rad_s);
+      const double w_l =
+          previous.speeds.w_l_rad_s + s * (truth.speeds.w_l_rad_s - previous.speeds.w_l_rad_s);
+      // The engagement's nodes from the phase boundary on (its step holds the new gear).
+      const std::size_t phase = next_node < static_cast<std::size_t>(n) ? 0 : 1;
+      replay.max_engine_speed_error_rad_s[phase] =
+          std::max(replay.max_engine_speed_error_rad_s[phase],
+                   std::abs(w_e - t.x[next_node](0) * kSpeedScale_rad_s));
+      replay.max_output_speed_error_rad_s[phase] =
+          std::max(replay.max_output_speed_error_rad_s[phase],
+                   std::abs(w_l - t.x[next_node](1) * kSpeedScale_rad_s));
+      ++next_node;
+    }
+    if ((step + 1) % sample_every == 0) {
+      UpshiftSample sample;
+      sample.t_s = end_s;
+      sample.phase = inputs.gear_command == 0 ? 0 : 1;
+      sample.w_e_rad_s = truth.speeds.w_e_rad_s;
+      sample.w_l_rad_s = truth.speeds.w_l_rad_s;
+      sample.w_f_rad_s = truth.w_f_rad_s;
+      sample.T_e_nm = truth.T_e_nm;
+      sample.T_cl_nm = truth.T_cl_nm;
+      sample.T_out_nm = T_out;
+      sample.slip_rad_s = slip;
+      replay.samples.push_back(sample);
+    }
+    previous = truth;
+  }
+  replay.gap_depth_pct =
+      100.0 * std::max(0.0, result.T_out_before_nm - min_T_out) / result.T_out_before_nm;
+  return replay;
 }
 
 }  // namespace flyshift::optimal

@@ -30,6 +30,7 @@
 // vehicle's jerk that leaves out the slow change of the speeds.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -94,6 +95,36 @@ struct UpshiftResult {
   std::vector<UpshiftSample> samples;  // fine resimulation, 1 ms
 };
 
+// The optimum replayed open loop through model::Plant (the project's integrator, clutch
+// state machine, ECU and gear sequence, not the transcription's RK4) with ideal actuators
+// (the paper's assumptions, §2.3): the engine torque by a "set" intervention following the
+// optimal T_e(t), the clutch capacity command the optimal c(t), the gear command neutral
+// over the ratio change and the new gear from the engagement on; after the optimal horizon
+// T, the last capacity and torque are held for `settle_s`. Samples every 1 ms.
+struct UpshiftReplay {
+  std::vector<UpshiftSample> samples;
+  // Plant against optimum at the shooting nodes (plant speeds interpolated to the node's
+  // time): the largest differences over the ratio change [0] and, from the phase boundary
+  // on, the engagement [1]. The transcription leaves out what the plant's ideal
+  // synchroniser does as the new gear goes in: the primary shaft's momentum
+  // J_p (tau_old - tau_new) w_l passes to the vehicle, a step in w_l (about 0.75 rad/s,
+  // 0.6 %, on the paper's 1-2) that the engagement's errors carry.
+  std::array<double, 2> max_engine_speed_error_rad_s{};
+  std::array<double, 2> max_output_speed_error_rad_s{};
+  // Largest |engine torque the plant's ECU delivered - the set torque| (non-zero where the
+  // ECU clamps the request to drag or full load: a torque bound violated between nodes).
+  double max_engine_torque_error_nm = 0.0;
+  double min_engine_rpm = 0.0;
+  double max_engine_rpm = 0.0;
+  bool fuel_cut = false;
+  double min_engagement_slip_rad_s = 0.0;  // w_e - w_p over the engagement, before lock-up
+  double slip_at_end_rad_s = 0.0;          // at T
+  double lock_time_s = -1.0;               // the clutch locks (from the shift's start; -1 never)
+  bool stays_locked = false;               // from lock-up to the end of the settle time
+  double clutch_energy_j = 0.0;            // the plant's clutch friction work over [0, T]
+  double gap_depth_pct = 0.0;              // plant's output torque over [0, T] (as tools/sim)
+};
+
 class UpshiftProblem {
  public:
   UpshiftProblem(const model::PlantConfiguration& configuration, const UpshiftStart& start,
@@ -106,6 +137,9 @@ class UpshiftProblem {
   // the optimum does not depend on the start.
   [[nodiscard]] Eigen::VectorXd torque_cut_guess() const;
   [[nodiscard]] Eigen::VectorXd default_guess() const;
+  // Replays an optimum (solve()'s result) open loop through model::Plant.
+  [[nodiscard]] UpshiftReplay replay_open_loop(const UpshiftResult& result,
+                                               double settle_s = 0.2) const;
   [[nodiscard]] double minimum_open_time_s() const { return open_min_s_; }
   [[nodiscard]] double new_gear_ratio() const { return tau_new_; }
 
