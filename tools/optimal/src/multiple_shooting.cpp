@@ -5,6 +5,31 @@
 
 namespace flyshift::optimal {
 
+namespace {
+
+// g(x_node) - s = 0 for a node's path or terminal constraint, the bounds on g held by its slack
+// variables s (at `slack`): nonlinear in the node's state only.
+Block slack_constraint_block(int state, int nx, int slack, const BoxedFunction& constraint) {
+  const int count = constraint.count;
+  Block block;
+  for (int i = 0; i < nx; ++i)
+    block.variables.push_back(state + i);
+  for (int i = 0; i < count; ++i)
+    block.variables.push_back(slack + i);
+  block.nonlinear_count = nx;
+  block.constraint_count = count;
+  const NodeFunction g = constraint.function;
+  block.evaluate = [g, nx, count](const Eigen::VectorXd& z, Eigen::VectorXd& c) {
+    Eigen::VectorXd value(count);
+    g(z.head(nx), value);
+    c = value - z.tail(count);
+    return 0.0;
+  };
+  return block;
+}
+
+}  // namespace
+
 MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move(problem)) {
   const int nx = problem_.state_count;
   const int nu = problem_.control_count;
@@ -93,40 +118,11 @@ MultipleShooting::MultipleShooting(ShootingProblem problem) : problem_(std::move
     const Phase& phase =
         problem_
             .phases[static_cast<std::size_t>(interval_phase_[static_cast<std::size_t>(node - 1)])];
-    const int count = phase.path.count;
-    Block block;
-    for (int i = 0; i < nx; ++i)
-      block.variables.push_back(state_index(node) + i);
-    for (int i = 0; i < count; ++i)
-      block.variables.push_back(slack + i);
-    block.nonlinear_count = nx;
-    block.constraint_count = count;
-    const NodeFunction g = phase.path.function;
-    block.evaluate = [g, nx, count](const Eigen::VectorXd& z, Eigen::VectorXd& c) {
-      Eigen::VectorXd value(count);
-      g(z.head(nx), value);
-      c = value - z.tail(count);
-      return 0.0;
-    };
-    nlp_.blocks.push_back(std::move(block));
+    nlp_.blocks.push_back(slack_constraint_block(state_index(node), nx, slack, phase.path));
   }
   if (terminal_slack_offset_ >= 0) {
-    const int count = problem_.terminal.count;
-    Block block;
-    for (int i = 0; i < nx; ++i)
-      block.variables.push_back(state_index(node_count_ - 1) + i);
-    for (int i = 0; i < count; ++i)
-      block.variables.push_back(terminal_slack_offset_ + i);
-    block.nonlinear_count = nx;
-    block.constraint_count = count;
-    const NodeFunction g = problem_.terminal.function;
-    block.evaluate = [g, nx, count](const Eigen::VectorXd& z, Eigen::VectorXd& c) {
-      Eigen::VectorXd value(count);
-      g(z.head(nx), value);
-      c = value - z.tail(count);
-      return 0.0;
-    };
-    nlp_.blocks.push_back(std::move(block));
+    nlp_.blocks.push_back(slack_constraint_block(state_index(node_count_ - 1), nx,
+                                                 terminal_slack_offset_, problem_.terminal));
   }
   // The time cost, linear in the durations.
   Block time;
