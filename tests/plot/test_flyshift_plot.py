@@ -327,6 +327,74 @@ class KeepsEarlierOutput(ToolTestCase):
                 self.assertEqual(handle.read(), data, f"{name} changed by a failed run")
 
 
+
+FRONT_HEADER = "kind,energy_weight_per_kj,converged,duration_s,gap_depth_pct,gap_length_s,clutch_energy_kj,cost"
+FRONT_ROWS = (
+    "weighted,0.02,1,0.86,4.0,0,20.3,1.28",
+    "weighted,0.5,1,1.33,30.6,0.6,16.6,9.9",
+    "weighted,2,1,1.89,142.1,1.6,12.5,32.0",
+    "least_energy_for_gap,15,1,1.73,15.5,0.1,16.4,16.5",
+    "least_gap_for_energy,6.72,1,3.0,93.8,2.6,6.7,7.0",
+)
+STRATEGY_HEADER = (
+    "strategy,duration_s,gap_depth_pct,gap_length_s,clutch_energy_kj,peak_jerk_m_s3,"
+    "nearest_energy_weight_per_kj,cost_over_optimum_pct"
+)
+STRATEGY_ROWS = ("max_power,1.8,6.8,0,26.7,5.9,0.2,50.8", "amt_baseline,1.04,100,0.46,6.7,26.6,2,-43.6")
+FRONT_FIGURE_PX = (1560, 720)  # 13 x 6 in at 120 dpi: two panels side by side
+
+
+class Fronts(ToolTestCase):
+    """`front` draws one PNG per shift of a flyshift-optimal --csv directory; bad input is refused."""
+
+    def write_front(self, label, rows=FRONT_ROWS, strategies=STRATEGY_ROWS):
+        with open(os.path.join(self.dir, f"front_{label}.csv"), "w", encoding="utf-8") as handle:
+            handle.write(FRONT_HEADER + "\n" + "\n".join(rows) + "\n")
+        if strategies is not None:
+            with open(os.path.join(self.dir, f"strategies_{label}.csv"), "w", encoding="utf-8") as handle:
+                handle.write(STRATEGY_HEADER + "\n" + "\n".join(strategies) + "\n")
+
+    def front(self):
+        return run_tool("front", self.dir, "--out-dir", self.out)
+
+    def test_one_png_per_shift(self):
+        self.write_front("1-2")
+        self.write_front("2-3", strategies=None)  # a front without strategies placed on it
+        result = self.front()
+        self.assert_ok(result)
+        self.assertEqual(self.listing(self.out), ["front_1-2.png", "front_2-3.png"])
+        for name in ("front_1-2.png", "front_2-3.png"):
+            self.assert_figure(os.path.join(self.out, name), FRONT_FIGURE_PX)
+        self.assertEqual(result[1].splitlines(), [os.path.join(self.out, n) for n in ("front_1-2.png", "front_2-3.png")])
+
+    def assert_refused(self, *needles):
+        code, out, err = self.front()
+        self.assertEqual(code, 1, err)
+        self.assertEqual(out, "")
+        self.assertEqual(len(err.splitlines()), 1, err)
+        for needle in needles:
+            self.assertIn(needle, err)
+        self.assertEqual(self.listing(self.out), [], "nothing written on bad input")
+
+    def test_no_front_in_directory(self):
+        self.assert_refused("no front_<shift>.csv")
+
+    def test_bad_number_names_file_line_and_column(self):
+        self.write_front("1-2")
+        self.write_front("2-3", rows=("weighted,0.02,1,0.86,four,0,20.3,1.28",))
+        self.assert_refused("front_2-3.csv:2", "gap_depth_pct", "'four'")
+
+    def test_unknown_kind(self):
+        self.write_front("1-2", rows=("optimal,0.02,1,0.86,4.0,0,20.3,1.28",))
+        self.assert_refused("front_1-2.csv:2", "kind 'optimal'")
+
+    def test_strategies_missing_column(self):
+        self.write_front("1-2")
+        with open(os.path.join(self.dir, "strategies_1-2.csv"), "w", encoding="utf-8") as handle:
+            handle.write("strategy,duration_s\nmax_power,1.8\n")
+        self.assert_refused("strategies_1-2.csv:1", "missing column 'gap_depth_pct'")
+
+
 class Large(ToolTestCase):
     """40 s at 1 ms, both cars: the size of the paper's up-shift run, in reasonable time."""
 

@@ -23,6 +23,12 @@ constexpr double kRateScale_nm_s = 1000.0;
 constexpr double kMinEngineRpm = 1000.0;
 constexpr double kMaxPhaseS = 1.5;
 constexpr double kMinSlipPhaseS = 0.05;
+// The release: from the torque the locked clutch carries to open takes the actuator ~15 ms
+// at the paper's shift point; it may take longer (the engine torque rising meanwhile).
+constexpr double kMinReleaseS = 0.005;
+constexpr double kMaxReleaseS = 0.5;
+
+enum PhaseIndex : int { kRelease = 0, kRatioChange = 1, kEngagement = 2, kPhaseCount = 3 };
 
 // The plant's equations for one phase: the project's model, not a re-derivation.
 struct PhaseModel {
@@ -58,6 +64,17 @@ struct PhaseModel {
     return p;
   }
 };
+
+PhaseModel phase_model(const model::PlantConfiguration& configuration, double tau, bool slipping) {
+  const model::DrivelineEquations equations(configuration.driveline, configuration.vehicle);
+  PhaseModel pm{equations,
+                model::RoadLoad(configuration.vehicle, configuration.slope),
+                configuration.engine,
+                tau,
+                slipping,
+                equations.slipping_mass_matrix(tau).inverse()};
+  return pm;
+}
 
 double torque_upper_nm(const model::EngineParameters& engine, double request_max_nm, double w_e) {
   return std::min(request_max_nm, model::full_load_torque_nm(engine, w_e));
@@ -106,6 +123,9 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
     const double w_l_dot = equations.locked_torque_nm(tau_old_, start.T_e_nm, T_l, L_f) /
                            equations.locked_inertia_kg_m2(tau_old_);
     T_out0_nm_ = equations.J_l * w_l_dot + T_l;
+    // Where the release starts: the capacity at the torque the locked clutch carries (eq. 26;
+    // the TCU lowers the hold capacity to it without a slip), so the slip starts at zero.
+    c0_nm_ = std::max(0.0, equations.locked_clutch_torque_nm(tau_old_, start.T_e_nm, L_f, w_l_dot));
   }
 
   const double request_min_nm = calibration.engine_request_min_nm;
@@ -121,21 +141,20 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
   problem.control_count = 2;
   problem.initial_state =
       Eigen::Vector4d(start.w_e_rad_s / kSpeedScale_rad_s, start.w_l_rad_s / kSpeedScale_rad_s,
-                      start.T_e_nm / kTorqueScale_nm, 0.0);
+                      start.T_e_nm / kTorqueScale_nm, c0_nm_ / kTorqueScale_nm);
   problem.time_weight = weights.time_per_s;
   problem.rk4_substeps = 2;
   const double T0 = T_out0_nm_;
   const UpshiftWeights w = weights;
   const model::EngineParameters engine = configuration.engine;
 
-  for (int p = 0; p < 2; ++p) {
-    PhaseModel pm{
-        equations, road, engine, p == 0 ? 0.0 : tau_new_, p == 1, Eigen::Matrix2d::Identity()};
-    pm.inverse_mass = equations.slipping_mass_matrix(pm.tau).inverse();
+  for (int p = 0; p < kPhaseCount; ++p) {
+    const PhaseModel pm = phase_model(configuration, phase_ratio(p), p != kRatioChange);
     Phase phase;
-    phase.intervals = settings.intervals_per_phase;
-    phase.duration_min_s = p == 0 ? open_min_s_ : kMinSlipPhaseS;
-    phase.duration_max_s = kMaxPhaseS;
+    phase.intervals = p == kRelease ? settings.release_intervals : settings.intervals_per_phase;
+    phase.duration_min_s =
+        p == kRelease ? kMinReleaseS : (p == kRatioChange ? open_min_s_ : kMinSlipPhaseS);
+    phase.duration_max_s = p == kRelease ? kMaxReleaseS : kMaxPhaseS;
     phase.dynamics = [pm, T0, w](const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                  Eigen::VectorXd& x_dot) {
       const double T_e_rate = u(0) * kRateScale_nm_s;
@@ -151,29 +170,40 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
       return w.gap * shortfall * shortfall + w.energy_per_kj * pt.T_cl_nm * pt.slip_rad_s / 1000.0 +
              w.jerk * rate * rate;
     };
+    const bool open = p == kRatioChange;
     phase.control_lower = Eigen::Vector2d(-fall_nm_s / kRateScale_nm_s,
-                                          p == 0 ? 0.0 : -capacity_rate_nm_s / kRateScale_nm_s);
+                                          open ? 0.0 : -capacity_rate_nm_s / kRateScale_nm_s);
     phase.control_upper = Eigen::Vector2d(rise_nm_s / kRateScale_nm_s,
-                                          p == 0 ? 0.0 : capacity_rate_nm_s / kRateScale_nm_s);
+                                          open ? 0.0 : capacity_rate_nm_s / kRateScale_nm_s);
     phase.state_lower = Eigen::Vector4d(model::rpm_to_rad_s(kMinEngineRpm) / kSpeedScale_rad_s, 0.0,
                                         request_min_nm / kTorqueScale_nm, 0.0);
     phase.state_upper = Eigen::Vector4d(
         model::rpm_to_rad_s(engine.fuel_cut_rpm) / kSpeedScale_rad_s, kInfinity,
-        request_max_nm / kTorqueScale_nm, p == 0 ? 0.0 : capacity_max_nm / kTorqueScale_nm);
-    // Engine torque within the map at the node's speed; in the engagement the slip >= 0.
-    const double tau = pm.tau;
-    phase.path.count = p == 0 ? 2 : 3;
-    phase.path.function = [engine, request_min_nm, request_max_nm, tau, p](const Eigen::VectorXd& x,
-                                                                           Eigen::VectorXd& g) {
+        request_max_nm / kTorqueScale_nm, open ? 0.0 : capacity_max_nm / kTorqueScale_nm);
+    // Engine torque within the map at the node's speed; in the engagement the slip >= 0;
+    // with a gap limit, the output torque at or above (1 - max_gap_depth) T_out0.
+    const bool gap_limited = std::isfinite(settings.max_gap_depth);
+    const double T_out_min_nm = (1.0 - settings.max_gap_depth) * T0;
+    const int slip_row = open ? -1 : 2;
+    const int gap_row = gap_limited ? (open ? 2 : 3) : -1;
+    phase.path.count = 2 + (open ? 0 : 1) + (gap_limited ? 1 : 0);
+    phase.path.function = [engine, request_min_nm, request_max_nm, pm, slip_row, gap_row,
+                           T_out_min_nm,
+                           count = phase.path.count](const Eigen::VectorXd& x, Eigen::VectorXd& g) {
       const double w_e = x(0) * kSpeedScale_rad_s;
+      const double w_l = x(1) * kSpeedScale_rad_s;
       const double T_e = x(2) * kTorqueScale_nm;
-      g.resize(p == 0 ? 2 : 3);
+      g.resize(count);
       g(0) = (T_e - torque_upper_nm(engine, request_max_nm, w_e)) / kTorqueScale_nm;
       g(1) = (T_e - torque_lower_nm(engine, request_min_nm, w_e)) / kTorqueScale_nm;
-      if (p == 1) g(2) = (w_e - tau * x(1) * kSpeedScale_rad_s) / kSpeedScale_rad_s;
+      if (slip_row >= 0) g(slip_row) = (w_e - pm.tau * w_l) / kSpeedScale_rad_s;
+      if (gap_row >= 0) {
+        const double T_out = pm.at(w_e, w_l, T_e, x(3) * kTorqueScale_nm, 0.0, 0.0).T_out_nm;
+        g(gap_row) = (T_out - T_out_min_nm) / kTorqueScale_nm;
+      }
     };
-    phase.path.lower = Eigen::Vector3d(-kInfinity, 0.0, 0.0).head(phase.path.count);
-    phase.path.upper = Eigen::Vector3d(0.0, kInfinity, kInfinity).head(phase.path.count);
+    phase.path.lower = Eigen::Vector4d(-kInfinity, 0.0, 0.0, 0.0).head(phase.path.count);
+    phase.path.upper = Eigen::Vector4d(0.0, kInfinity, kInfinity, kInfinity).head(phase.path.count);
     problem.phases.push_back(phase);
   }
   // Synchronism, and a capacity that holds the locked clutch without a torque step.
@@ -195,25 +225,44 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
   shooting_ = std::make_unique<MultipleShooting>(std::move(problem));
 }
 
+double UpshiftProblem::phase_ratio(int phase) const {
+  if (phase == kRelease) return tau_old_;
+  return phase == kRatioChange ? 0.0 : tau_new_;
+}
+
 Eigen::VectorXd UpshiftProblem::guess(double T_e_target_nm) const {
-  // Phase 1: the engine torque ramps to the target, integrated through the open-clutch
-  // dynamics; phase 2: the states move linearly to synchronism while the capacity ramps.
+  // The release: the capacity ramps to zero at a quarter of the actuator's rate, the engine
+  // torque held. The ratio change: the engine torque ramps to the target, integrated through
+  // the open-clutch dynamics. The engagement: the states move linearly to synchronism while
+  // the capacity ramps.
   const ShootingProblem& p = shooting_->problem();
   const int n = settings_.intervals_per_phase;
+  const int n_release = settings_.release_intervals;
+  const firmware::Calibration<double> calibration{};
   Trajectory t;
+  const double release_guess_s =
+      std::clamp(c0_nm_ / (0.25 * calibration.clutch_actuator_rate_nm_s), 0.02, kMaxReleaseS);
   const double slip_guess_s = 0.4;
-  t.phase_duration_s = {open_min_s_, slip_guess_s};
+  t.phase_duration_s = {release_guess_s, open_min_s_, slip_guess_s};
   Eigen::VectorXd x = p.initial_state;
+  auto integrate_phase = [&](int phase, int intervals, const Eigen::Vector2d& u,
+                             double duration_s) {
+    for (int k = 0; k < intervals; ++k) {
+      t.x.push_back(x);
+      t.u.emplace_back(u);
+      Eigen::VectorXd next(4);
+      static_cast<void>(shooting_->integrate(phase, x, u, duration_s, next));
+      x = next;
+    }
+  };
+  integrate_phase(kRelease, n_release,
+                  Eigen::Vector2d(0.0, -c0_nm_ / release_guess_s / kRateScale_nm_s),
+                  release_guess_s);
+  x(3) = 0.0;  // open (the RK4 end is within rounding of it)
+  const double T_e_now_nm = x(2) * kTorqueScale_nm;
   const double T_e_rate =
-      std::clamp((T_e_target_nm - start_.T_e_nm) / open_min_s_, -2000.0, 2000.0) / kRateScale_nm_s;
-  for (int k = 0; k < n; ++k) {
-    t.x.push_back(x);
-    const Eigen::Vector2d u(T_e_rate, 0.0);
-    t.u.emplace_back(u);
-    Eigen::VectorXd next(4);
-    static_cast<void>(shooting_->integrate(0, x, u, open_min_s_, next));
-    x = next;
-  }
+      std::clamp((T_e_target_nm - T_e_now_nm) / open_min_s_, -2000.0, 2000.0) / kRateScale_nm_s;
+  integrate_phase(kRatioChange, n, Eigen::Vector2d(T_e_rate, 0.0), open_min_s_);
   const Eigen::Vector4d x_open = x;
   Eigen::Vector4d x_end = x_open;
   x_end(0) = tau_new_ * x_open(1);
@@ -237,12 +286,22 @@ Eigen::VectorXd UpshiftProblem::torque_cut_guess() const {
 }
 
 UpshiftResult UpshiftProblem::solve(const Eigen::VectorXd* warm_start) const {
-  Eigen::VectorXd z = warm_start != nullptr ? *warm_start : default_guess();
-  const InteriorPointReport report = solve_interior_point(shooting_->nlp(), z, settings_.solver);
-  UpshiftResult result = evaluate(z);
-  result.report = report;
-  result.cost = report.cost;
-  return result;
+  auto solve_from = [this](Eigen::VectorXd z) {
+    const InteriorPointReport report = solve_interior_point(shooting_->nlp(), z, settings_.solver);
+    UpshiftResult result = evaluate(z);
+    result.report = report;
+    result.cost = report.cost;
+    return result;
+  };
+  if (warm_start != nullptr) return solve_from(*warm_start);
+  // Two starts: the torque held, then, should the interior point stall there (a restoration
+  // that ends at a local minimum of the infeasibility), the torque cut. Both are physical
+  // shifts, so a failure from both says the problem, not the start, is the trouble.
+  UpshiftResult held = solve_from(default_guess());
+  if (held.report.converged) return held;
+  UpshiftResult cut = solve_from(torque_cut_guess());
+  cut.report.iterations += held.report.iterations;
+  return cut.report.converged ? cut : held;
 }
 
 UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
@@ -250,27 +309,24 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
   r.decision = decision;
   r.T_out_before_nm = T_out0_nm_;
   const Trajectory t = shooting_->unpack(decision);
-  r.open_s = t.phase_duration_s[0];
-  r.slip_s = t.phase_duration_s[1];
-  r.duration_s = r.open_s + r.slip_s;
+  r.release_s = t.phase_duration_s[kRelease];
+  r.open_s = t.phase_duration_s[kRatioChange];
+  r.slip_s = t.phase_duration_s[kEngagement];
+  r.duration_s = r.release_s + r.open_s + r.slip_s;
   const model::DrivelineEquations equations(configuration_.driveline, configuration_.vehicle);
-  const model::RoadLoad road(configuration_.vehicle, configuration_.slope);
   // Fine resimulation at 1 ms with the optimal controls (RK4 of the same equations).
   constexpr double kSample_s = 1e-3;
-  const int n = settings_.intervals_per_phase;
   double time_s = 0.0;
   double min_T_out = T_out0_nm_;
   Eigen::VectorXd x = t.x.front();
-  for (int k = 0; k < 2 * n; ++k) {
-    const int phase = k < n ? 0 : 1;
-    const double h = t.phase_duration_s[static_cast<std::size_t>(phase)] / n;
+  const auto intervals = static_cast<int>(t.x.size()) - 1;
+  for (int k = 0; k < intervals; ++k) {
+    const int phase = t.phase[static_cast<std::size_t>(k)];
+    const int phase_intervals =
+        shooting_->problem().phases[static_cast<std::size_t>(phase)].intervals;
+    const double h = t.phase_duration_s[static_cast<std::size_t>(phase)] / phase_intervals;
     const int steps = std::max(1, static_cast<int>(std::ceil(h / kSample_s)));
-    PhaseModel pm{equations,
-                  road,
-                  configuration_.engine,
-                  phase == 0 ? 0.0 : tau_new_,
-                  phase == 1,
-                  equations.slipping_mass_matrix(phase == 0 ? 0.0 : tau_new_).inverse()};
+    const PhaseModel pm = phase_model(configuration_, phase_ratio(phase), phase != kRatioChange);
     const Eigen::VectorXd u = t.u[static_cast<std::size_t>(k)];
     x = t.x[static_cast<std::size_t>(k)];  // restart at the node: the defects are ~0
     for (int s = 0; s < steps; ++s) {
@@ -298,8 +354,8 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
       r.jerk_integral += rate * rate * dt;
       Eigen::VectorXd next(4);
       // One RK4 step of dt through the shooting's integrator (one interval of length dt).
-      // integrate() covers duration / intervals: pass dt * n for one step of dt.
-      static_cast<void>(shooting_->integrate(phase, x, u, dt * n, next));
+      // integrate() covers duration / intervals: pass dt * intervals for one step of dt.
+      static_cast<void>(shooting_->integrate(phase, x, u, dt * phase_intervals, next));
       x = next;
       time_s += dt;
     }
@@ -311,9 +367,9 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
 UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, double settle_s) const {
   UpshiftReplay replay;
   const Trajectory t = shooting_->unpack(result.decision);
-  const int n = settings_.intervals_per_phase;
   const double horizon_s = t.t_s.back();
-  const double open_s = t.phase_duration_s[0];
+  const double release_end_s = t.phase_duration_s[kRelease];
+  const double open_end_s = release_end_s + t.phase_duration_s[kRatioChange];
   const firmware::Calibration<double> calibration{};
 
   model::PlantConfiguration configuration = configuration_;
@@ -335,7 +391,7 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
   // The optimal controls at time s: T_e and c are states with piecewise-constant rates.
   auto controls_at = [&](double s, double& T_e_nm, double& c_nm) {
     const double clamped = std::min(s, horizon_s);
-    const auto last = static_cast<std::size_t>(2 * n - 1);  // the last interval
+    const std::size_t last = t.x.size() - 2;  // the last interval
     std::size_t kk = 0;
     while (kk < last && t.t_s[kk + 1] <= clamped)
       ++kk;
@@ -365,8 +421,13 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
     controls_at(now_s + 0.5 * dt, T_e_nm, c_nm);  // the midpoint of the step
     model::PlantInputs inputs;
     inputs.tvo = initial.tvo;
-    inputs.gear_command = now_s + 0.5 * dt < open_s ? 0 : start_.from_gear + 1;
-    inputs.clutch_capacity_command_nm = inputs.gear_command == 0 ? 0.0 : c_nm;
+    const double mid_s = now_s + 0.5 * dt;
+    const int phase_now =
+        mid_s < release_end_s ? kRelease : (mid_s < open_end_s ? kRatioChange : kEngagement);
+    inputs.gear_command = phase_now == kRelease
+                              ? start_.from_gear
+                              : (phase_now == kRatioChange ? 0 : start_.from_gear + 1);
+    inputs.clutch_capacity_command_nm = phase_now == kRatioChange ? 0.0 : c_nm;
     inputs.intervention = {model::InterventionMode::set, T_e_nm, false};
     const model::PlantTruth& truth = plant.step(inputs).truth;
     const double end_s = now_s + dt;
@@ -385,7 +446,7 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
       replay.clutch_energy_j = truth.energy.clutch_loss_j - clutch_loss_start_j;
       replay.slip_at_end_rad_s = slip;
     }
-    if (inputs.gear_command != 0 && replay.lock_time_s < 0.0) {
+    if (phase_now == kEngagement && replay.lock_time_s < 0.0) {
       if (locked) {
         replay.lock_time_s = end_s;
         replay.stays_locked = true;
@@ -402,8 +463,8 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
           previous.speeds.w_e_rad_s + s * (truth.speeds.w_e_rad_s - previous.speeds.w_e_rad_s);
       const double w_l =
           previous.speeds.w_l_rad_s + s * (truth.speeds.w_l_rad_s - previous.speeds.w_l_rad_s);
-      // The engagement's nodes from the phase boundary on (its step holds the new gear).
-      const std::size_t phase = next_node < static_cast<std::size_t>(n) ? 0 : 1;
+      // A phase's nodes from its start on (the boundary node with the phase it begins).
+      const auto phase = static_cast<std::size_t>(t.phase[next_node]);
       replay.max_engine_speed_error_rad_s[phase] =
           std::max(replay.max_engine_speed_error_rad_s[phase],
                    std::abs(w_e - t.x[next_node](0) * kSpeedScale_rad_s));
@@ -415,7 +476,7 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
     if ((step + 1) % sample_every == 0) {
       UpshiftSample sample;
       sample.t_s = end_s;
-      sample.phase = inputs.gear_command == 0 ? 0 : 1;
+      sample.phase = phase_now;
       sample.w_e_rad_s = truth.speeds.w_e_rad_s;
       sample.w_l_rad_s = truth.speeds.w_l_rad_s;
       sample.w_f_rad_s = truth.w_f_rad_s;

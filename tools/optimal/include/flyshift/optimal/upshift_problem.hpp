@@ -1,16 +1,20 @@
 // The optimal up shift i -> i+1 of the FAT on the plant model's equations (issue 14, item 1).
 //
-// Two phases, multiple-shot (multiple_shooting.hpp), solved by the interior-point method:
-//   1. ratio change, clutch open, gearbox in neutral: 2-DOF M w' = b with T_cl = 0 (eqs.
-//      11-20 via model::DrivelineEquations, tau = 0: the primary shaft is free). It lasts at
-//      least the gear actuator's disengage + synchronise + engage time at these speeds.
-//   2. engagement, new gear tau, clutch slipping: M w' = b with T_cl = capacity c (the slip
-//      w_e - tau w_l is kept >= 0 at the nodes, so the friction sign is fixed), ending in
-//      synchronism: slip = 0 and c between the torque the locked clutch must carry (eq. 26
-//      with the engine row, DrivelineEquations::locked_clutch_torque_nm) and that plus
-//      max_lockup_step_nm, so the clutch locks without a torque step.
-// The release of the old gear's clutch is taken as instantaneous (the shift starts with the
-// clutch open; at 4000 N m/s the real release of ~60 N m takes 15 ms).
+// Three phases, multiple-shot (multiple_shooting.hpp), solved by the interior-point method:
+//   0. release, old gear tau_old, clutch slipping: M w' = b with T_cl = capacity c (eqs.
+//      11-20 via model::DrivelineEquations), from c = the torque the locked clutch carries
+//      (eq. 26: the slip starts at zero) down to c = 0. The engine torque may rise meanwhile,
+//      so the planetary's path carries more when the clutch lets go.
+//   1. ratio change, clutch open, gearbox in neutral: 2-DOF M w' = b with T_cl = 0 (tau = 0:
+//      the primary shaft is free). It lasts at least the gear actuator's disengage +
+//      synchronise + engage time at these speeds.
+//   2. engagement, new gear tau, clutch slipping, ending in synchronism: slip = 0 and c
+//      between the torque the locked clutch must carry (eq. 26 with the engine row,
+//      DrivelineEquations::locked_clutch_torque_nm) and that plus max_lockup_step_nm, so the
+//      clutch locks without a torque step.
+// While the clutch slips, the slip w_e - tau w_l is kept >= 0 at the nodes, so the friction's
+// sign is fixed. The shift's duration is the three phases' (as tools/sim measures a shift:
+// from the clutch command's first fall to the lock-up).
 //
 // States (w_e, w_l, T_e, c) and controls (dT_e/dt, dc/dt): engine torque and capacity are
 // states, so their rate limits are bounds on the controls. Limits: T_e within
@@ -62,14 +66,18 @@ struct UpshiftWeights {
 };
 
 struct UpshiftSettings {
-  int intervals_per_phase = 12;
+  int intervals_per_phase = 12;  // of the ratio change and of the engagement
+  int release_intervals = 4;
   double max_lockup_step_nm = 20.0;
+  // The epsilon-constraint form of the front: finite, the output torque is kept at or above
+  // (1 - max_gap_depth) T_out0 at every node (between nodes the fine resimulation judges it).
+  double max_gap_depth = kInfinity;
   InteriorPointOptions solver{};
 };
 
 struct UpshiftSample {
   double t_s = 0.0;
-  int phase = 0;  // 0 ratio change (clutch open), 1 engagement (slipping)
+  int phase = 0;  // 0 release (old gear, slipping), 1 ratio change (open), 2 engagement
   double w_e_rad_s = 0.0;
   double w_l_rad_s = 0.0;
   double w_f_rad_s = 0.0;
@@ -84,8 +92,9 @@ struct UpshiftResult {
   Eigen::VectorXd decision;  // for warm starts
   double cost = 0.0;
   double T_out_before_nm = 0.0;
-  double open_s = 0.0;  // phase 1
-  double slip_s = 0.0;  // phase 2
+  double release_s = 0.0;  // phase 0: the old gear's clutch releases
+  double open_s = 0.0;     // phase 1: the ratio changes, clutch open
+  double slip_s = 0.0;     // phase 2: the new gear's clutch slips to lock-up
   double duration_s = 0.0;
   double gap_depth_pct = 0.0;    // max shortfall / T_out0 on a fine resimulation
   double gap_length_s = 0.0;     // time below 90 % of T_out0
@@ -104,13 +113,13 @@ struct UpshiftResult {
 struct UpshiftReplay {
   std::vector<UpshiftSample> samples;
   // Plant against optimum at the shooting nodes (plant speeds interpolated to the node's
-  // time): the largest differences over the ratio change [0] and, from the phase boundary
-  // on, the engagement [1]. The transcription leaves out what the plant's ideal
-  // synchroniser does as the new gear goes in: the primary shaft's momentum
-  // J_p (tau_old - tau_new) w_l passes to the vehicle, a step in w_l (about 0.75 rad/s,
-  // 0.6 %, on the paper's 1-2) that the engagement's errors carry.
-  std::array<double, 2> max_engine_speed_error_rad_s{};
-  std::array<double, 2> max_output_speed_error_rad_s{};
+  // time): the largest differences over the release [0], the ratio change [1] and the
+  // engagement [2] (a phase's nodes from its first on). The transcription leaves out what the
+  // plant's ideal synchroniser does as the new gear goes in: the primary shaft's momentum J_p
+  // (tau_old - tau_new) w_l passes to the vehicle, a step in w_l (about 0.75 rad/s, 0.6 %, on the
+  // paper's 1-2) that the engagement's errors carry.
+  std::array<double, 3> max_engine_speed_error_rad_s{};
+  std::array<double, 3> max_output_speed_error_rad_s{};
   // Largest |engine torque the plant's ECU delivered - the set torque| (non-zero where the
   // ECU clamps the request to drag or full load: a torque bound violated between nodes).
   double max_engine_torque_error_nm = 0.0;
@@ -145,6 +154,7 @@ class UpshiftProblem {
 
  private:
   [[nodiscard]] Eigen::VectorXd guess(double T_e_target_nm) const;
+  [[nodiscard]] double phase_ratio(int phase) const;  // tau_old, 0 (neutral), tau_new
   [[nodiscard]] UpshiftResult evaluate(const Eigen::VectorXd& decision) const;
 
   model::PlantConfiguration configuration_;
@@ -155,6 +165,7 @@ class UpshiftProblem {
   double tau_new_ = 0.0;
   double open_min_s_ = 0.0;
   double T_out0_nm_ = 0.0;
+  double c0_nm_ = 0.0;  // the capacity the release starts from: the locked clutch's torque
   std::unique_ptr<MultipleShooting> shooting_;
 };
 
