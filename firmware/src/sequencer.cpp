@@ -125,11 +125,32 @@ void ShiftSequencer<Scalar>::start_shift(const SequencerInputs<Scalar>& in) {
   aborts_in_shift_ = 0;
   handshake_.rearm();
   request_nm_ = in.T_driver_nm;
+  tracking_ = false;  // decided at the release's entry, with the observer
   transition(ShiftPhase::clutch_release, TransitionCause::shift_requested);
 }
 
 template <typename Scalar>
+void ShiftSequencer<Scalar>::track_output(const SequencerInputs<Scalar>& in,
+                                          const DrivelineModel<Scalar>& observer, Scalar T_cl_nm,
+                                          int gear) {
+  // M w' = b is linear in the engine torque (eqs. 11-20): two predictions give the torque
+  // for the wanted w_l'. Without authority (no planetary) the driver's torque stays.
+  Scalar w_e_dot{};
+  Scalar w_l_dot_0{};
+  Scalar w_l_dot_1{};
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, Scalar{}, T_cl_nm, gear, w_e_dot,
+                            w_l_dot_0);
+  observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, from_double<Scalar>(1.0), T_cl_nm, gear,
+                            w_e_dot, w_l_dot_1);
+  const Scalar per_nm = w_l_dot_1 - w_l_dot_0;
+  const Scalar wanted = Scalar{} < per_nm ? (fill_w_l_dot_ - w_l_dot_0) / per_nm : in.T_driver_nm;
+  request_nm_ = clamp_of(wanted, c_.engine_request_min_nm, c_.engine_request_max_nm);
+  want_engine(InterventionMode::set, request_nm_, true);
+}
+
+template <typename Scalar>
 void ShiftSequencer<Scalar>::abort_shift(AbortCause cause) {
+  tracking_ = false;
   out_.last_abort = cause;
   ++aborts_in_shift_;
   // The abort's entry action, in the step it is decided: the gear held and no engine request
@@ -207,7 +228,11 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(
       set_capacity(Scalar{});
       out_.gear_request = GearRequest::disengage;
       out_.gear_target = 0;
-      want_engine(out_.engine.mode, request_nm_);  // keep the release phase's request
+      if (tracking_) {
+        track_output(in, observer, Scalar{}, 0);
+      } else {
+        want_engine(out_.engine.mode, request_nm_);  // keep the release phase's request
+      }
       if (in.neutral && in.engaged_gear == 0) {
         transition(ShiftPhase::gear_engage, TransitionCause::neutral_reached);
       } else if (phase_elapsed_ns() > timeouts_.neutral_ns) {
@@ -219,7 +244,11 @@ const SequencerOutputs<Scalar>& ShiftSequencer<Scalar>::step(
       out_.gear_target = out_.to_gear;
       // The synchroniser may only work against an open clutch.
       out_.gear_request = clutch_reported_open(in) ? GearRequest::engage : GearRequest::hold;
-      want_engine(out_.engine.mode, request_nm_);
+      if (tracking_) {
+        track_output(in, observer, Scalar{}, 0);
+      } else {
+        want_engine(out_.engine.mode, request_nm_);
+      }
       if (in.engaged_gear == out_.to_gear) {
         out_.gear_request = GearRequest::hold;
         // Down shifts blip the engine up to the new gear's speed first (every strategy: with
@@ -352,7 +381,22 @@ void ShiftSequencer<Scalar>::step_release(const SequencerInputs<Scalar>& in,
     const Scalar carried = abs_of(observer.clutch_torque_estimate_nm()) * from_double<Scalar>(1.1) +
                            c_.clutch_open_threshold_nm;
     out_.clutch_capacity_nm = min_of(out_.clutch_capacity_nm, carried);
+    // max_power's up shift with the output torque tracked: the vehicle's acceleration before
+    // the shift (locked: the clutch carries its estimate) is what the shift keeps a share of.
+    tracking_ = out_.direction == ShiftDirection::up && c_.strategy == ShiftStrategy::max_power &&
+                Scalar{} < c_.upshift_fill_fraction && handshake_.available();
+    if (tracking_) {
+      Scalar w_e_dot{};
+      Scalar w_l_dot{};
+      observer.predict_slipping(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm,
+                                observer.clutch_torque_estimate_nm(), out_.from_gear, w_e_dot,
+                                w_l_dot);
+      fill_w_l_dot_ = c_.upshift_fill_fraction * w_l_dot;
+    }
   }
+  // The engine's torque is raised for the open clutch before it opens: its rise lags, and
+  // the planetary's path must carry the drive the moment the clutch lets go.
+  if (tracking_) track_output(in, observer, Scalar{}, 0);
   if (c_.strategy == ShiftStrategy::amt_baseline) {
     // A conventional AMT cuts the engine torque while the clutch opens.
     const Scalar cut_rate =
@@ -399,11 +443,14 @@ void ShiftSequencer<Scalar>::begin_engagement(const SequencerInputs<Scalar>& in,
   plan.duration_s =
       c_.strategy == ShiftStrategy::comfort ? c_.comfort_engage_time_s : c_.engage_time_s;
   plan.longest_duration_s = c_.clutch_engage_timeout_s;
-  // The steepest rate within about 70 % of the hold capacity: a margin for the model's error.
-  plan.usable_capacity_nm = from_double<Scalar>(0.7) * c_.clutch_hold_capacity_nm;
+  // The steepest rate within a fraction of the hold capacity: a margin for the model's error.
+  plan.usable_capacity_nm = c_.engage_capacity_fraction * c_.clutch_hold_capacity_nm;
   plan.capacity_now_nm = in.clutch_capacity_nm;
   plan.lockup_slip_rate_rad_s2 = c_.lockup_slip_rate_rpm_s * from_double<Scalar>(kRadSPerRpm);
-  plan.dynamics = observer.slip_dynamics(in.w_e_rad_s, in.w_l_rad_s, in.T_e_nm, out_.to_gear);
+  // With the output torque tracked (max_power's up shift), the engine's torque goes to its
+  // least as the clutch takes over the drive: the profile is timed for that torque.
+  const Scalar planned_T_e = tracking_ ? c_.engine_request_min_nm : in.T_e_nm;
+  plan.dynamics = observer.slip_dynamics(in.w_e_rad_s, in.w_l_rad_s, planned_T_e, out_.to_gear);
   engagement_.begin(plan);
   restore_from_nm_ = handshake_.state() == HandshakeState::active ? request_nm_ : in.T_driver_nm;
   transition(ShiftPhase::clutch_engage, cause);
@@ -422,7 +469,17 @@ void ShiftSequencer<Scalar>::step_clutch_engage(const SequencerInputs<Scalar>& i
       engagement_.wanted_slip_rate(reference, slip, c_.slip_gain_1_s, c_.step_s);
   // The engine: the speed-control strategies hand the torque back to the driver over the
   // engagement; max_power never took it.
-  if (intervening()) {
+  if (tracking_) {
+    track_output(in, observer, observer.clutch_torque_estimate_nm(), out_.to_gear);
+    // The engine's torque rises with a lag (the ECU's slow path): it is handed back over the
+    // profile's last upshift_torque_lead_s, so that it is there when the clutch, closing,
+    // lets go of the drive (the optimal shifts do the same).
+    const Scalar remaining_s = engagement_.duration_s() - phase_time;
+    const Scalar back = clamp_of(from_double<Scalar>(1.0) - remaining_s / c_.upshift_torque_lead_s,
+                                 Scalar{}, from_double<Scalar>(1.0));
+    request_nm_ = max_of(request_nm_, request_nm_ + (in.T_driver_nm - request_nm_) * back);
+    want_engine(InterventionMode::set, request_nm_, true);
+  } else if (intervening()) {
     request_nm_ = restore_from_nm_ + (in.T_driver_nm - restore_from_nm_) * progress;
     want_engine(InterventionMode::set, request_nm_);
   }

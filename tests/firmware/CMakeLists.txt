@@ -28,6 +28,7 @@ gtest_discover_tests(flyshift-test-firmware TEST_PREFIX "firmware.")
 # transition table, the engine handshake, and the TCU's reactions stepped with frames.
 target_sources(flyshift-test-firmware PRIVATE test_numeric.cpp test_sequencer.cpp
                                              test_shift_transitions.cpp test_sequencer_units.cpp
+                                             test_sequencer_tracking.cpp
                                              test_engine_handshake.cpp
                                              test_tcu_reactions.cpp)
 # The transition table's test reads the drawing in its header.

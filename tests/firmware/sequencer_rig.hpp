@@ -30,7 +30,7 @@ class StubDriveline final : public DrivelineModel<Scalar> {
   void predict_slipping(Scalar /*w_e*/, Scalar /*w_l*/, Scalar T_e_nm, Scalar T_cl_nm, int gear,
                         Scalar& w_e_dot, Scalar& w_l_dot) const override {
     w_e_dot = (T_e_nm - T_cl_nm) / J_e;
-    w_l_dot = gear_ratio(gear) * T_cl_nm / J_l;
+    w_l_dot = (gear_ratio(gear) * T_cl_nm + planetary_share * T_e_nm) / J_l;
   }
   [[nodiscard]] SlipDynamics<Scalar> slip_dynamics(Scalar /*w_e*/, Scalar /*w_l*/, Scalar T_e_nm,
                                                    int gear) const override {
@@ -51,6 +51,9 @@ class StubDriveline final : public DrivelineModel<Scalar> {
   Scalar J_e = from_double<Scalar>(0.25);
   Scalar J_l = from_double<Scalar>(9.0);
   Scalar clutch_torque_nm = from_double<Scalar>(100.0);
+  // The share of the engine torque that reaches the vehicle with the clutch open (the FAT's
+  // planetary); 0: none, as in an AMT.
+  Scalar planetary_share{};
   bool nan_dynamics = false;
 
  private:

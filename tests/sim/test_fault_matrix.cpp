@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -63,6 +64,9 @@ struct FaultRow {
   // aborting).
   bool clutch_kept = false;
   firmware::ShiftStrategy strategy = firmware::ShiftStrategy::max_power;
+  // The gap-filling calibration of max_power (tools/sim/scenarios/closed_loop/upshift_fill.toml):
+  // the whole matrix runs again with it (kFillRows).
+  bool gap_filling = false;
 };
 
 void PrintTo(const FaultRow& row, std::ostream* os) {
@@ -154,6 +158,11 @@ TEST_P(FaultMatrix, ReactsAsTheReadmeSays) {
   ASSERT_TRUE(built.ok());
   firmware::Calibration<double> calibration = built.value();
   calibration.strategy = row.strategy;
+  if (row.gap_filling) {
+    calibration.upshift_fill_fraction = 1.0;
+    calibration.engage_capacity_fraction = 0.9;
+    calibration.upshift_torque_lead_s = 0.3;
+  }
   const auto start_ns = static_cast<std::int64_t>(std::llround(row.start_s * 1e9));
   const auto end_ns = static_cast<std::int64_t>(std::llround(row.end_s * 1e9));
   const bool ends = row.end_s > 0.0;
@@ -572,6 +581,29 @@ const FaultRow kRows[] = {
 // clang-format on
 
 INSTANTIATE_TEST_SUITE_P(Matrix, FaultMatrix, ::testing::ValuesIn(kRows),
+                         [](const ::testing::TestParamInfo<FaultRow>& param) {
+                           return std::string(param.param.name);
+                         });
+
+// The same faults with max_power's gap-filling calibration (its up shifts track the output
+// torque with the engine): every reaction the same, but one. Its engagement intervenes, so
+// a short loss of feedback there ends the intervention and aborts the engagement, which
+// closes again (no hold: min_slip's row above), instead of riding it through; the shift is
+// then over by 4.2 s. The min_slip rows stay min_slip.
+std::vector<FaultRow> gap_filling_rows() {
+  std::vector<FaultRow> rows(std::begin(kRows), std::end(kRows));
+  for (FaultRow& row : rows) {
+    row.gap_filling = true;
+    if (row.clutch_kept) {
+      row.clutch_kept = false;
+      row.t_end_s = 5.0;
+      row.in_drive_by_s = 4.2;
+    }
+  }
+  return rows;
+}
+
+INSTANTIATE_TEST_SUITE_P(GapFilling, FaultMatrix, ::testing::ValuesIn(gap_filling_rows()),
                          [](const ::testing::TestParamInfo<FaultRow>& param) {
                            return std::string(param.param.name);
                          });

@@ -13,7 +13,9 @@
 // Instructions are not cycles: on silicon, loads, divisions and branches take more than one
 // cycle and flash wait states add more; the count is the emulator's exact, repeatable part.
 //
-//   flyshift-bench-pil [--seconds S] [--shift N]    (the defaults: the whole manoeuvre, N = 6)
+//   flyshift-bench-pil [--seconds S] [--shift N] [--scenario FILE.toml]
+//     (the defaults: the whole manoeuvre, N = 6, the paper's up-shift test; another closed-loop
+//     scenario measures its calibration, e.g. closed_loop/upshift_fill.toml)
 //   flyshift-bench-pil --profile [--seconds S]      (default 1 s) which function costs what:
 //       QEMU logs every translation block it translates and executes (-d in_asm,exec,nochain,
 //       some 500 MB a simulated second), and the instructions executed inside Tcu::step are
@@ -190,10 +192,13 @@ int main(int argc, char** argv) {
   std::optional<double> seconds;
   int shift = 6;
   bool profiling = false;
+  std::string scenario_path = FLYSHIFT_UPSHIFT_SCENARIO;
   for (int k = 1; k < argc; ++k) {
     const std::string option = argv[k];
     if (option == "--profile") {
       profiling = true;
+    } else if (option == "--scenario" && k + 1 < argc) {
+      scenario_path = argv[++k];
     } else if ((option == "--seconds" || option == "--shift") && k + 1 < argc) {
       char* end = nullptr;
       const double value = std::strtod(argv[++k], &end);
@@ -209,7 +214,7 @@ int main(int argc, char** argv) {
       }
     } else {
       return fail("unknown argument '" + option +
-                  "' (usage: flyshift-bench-pil [--seconds S] [--shift N])");
+                  "' (usage: flyshift-bench-pil [--seconds S] [--shift N] [--scenario FILE])");
     }
   }
 
@@ -218,8 +223,7 @@ int main(int argc, char** argv) {
   std::string error;
   if (profiling && !seconds) seconds = 1.0;
   flyshift::pil::RecordedVector vector;
-  if (!flyshift::pil::record_vector(FLYSHIFT_UPSHIFT_SCENARIO, seconds, vector, error))
-    return fail(error);
+  if (!flyshift::pil::record_vector(scenario_path, seconds, vector, error)) return fail(error);
   if (!flyshift::pil::write_file(dir + "/upshift.pilin", vector.bytes, error)) return fail(error);
   if (profiling) return profile(dir, vector.steps);
   flyshift::pil::HostRun host;
@@ -260,8 +264,9 @@ int main(int argc, char** argv) {
   const Statistics total = statistics(all, all_index);
   std::printf(
       "flyshift-bench-pil: Tcu<float>::step on Cortex-M4F (qemu-system-arm -M mps2-an386, "
-      "-icount shift=%d), the up-shift manoeuvre, %zu steps of 1 ms, %d shifts\n",
-      shift, total.count, host.shifts_completed);
+      "-icount shift=%d), %s, %zu steps of 1 ms, %d shifts\n",
+      shift, std::filesystem::path(scenario_path).filename().c_str(), total.count,
+      host.shifts_completed);
   std::printf(
       "  instructions per step: median %.0f, 99th percentile %.0f, worst %.0f (step %zu, "
       "t = %.3f s)\n",

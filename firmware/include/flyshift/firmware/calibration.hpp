@@ -146,6 +146,20 @@ struct Calibration {
   Scalar comfort_engage_time_s = from_double<Scalar>(0.8);          // comfort: slower closing
   Scalar comfort_capacity_rate_nm_s = from_double<Scalar>(1000.0);  // comfort: jerk limit
   Scalar comfort_torque_rate_nm_s = from_double<Scalar>(400.0);     // comfort: engine request rate
+  // max_power's up shift, the point on its optimal front (flyshift-optimal): 0 keeps the
+  // driver's torque through the shift (the slipping clutch turns it into heat); above 0, from
+  // the release to the lock-up the engine torque is set, through the driveline model, so that
+  // the vehicle keeps this share of its acceleration before the shift. The engine then goes
+  // to its least torque as the clutch takes over the drive (less slip heat, a shorter
+  // engagement), and a smaller share trades a deeper gap for less heat still. The torque
+  // comes back over the torque restore.
+  Scalar upshift_fill_fraction = from_double<Scalar>(0.0);
+  // With the output torque tracked, the engine torque is handed back to the driver over the
+  // engagement's last this-long: about the ECU's torque rise lag and the clutch's.
+  Scalar upshift_torque_lead_s = from_double<Scalar>(0.12);
+  // The capacity the engagement's steepest slip rate may take, of the hold capacity (the rest
+  // is the margin for the model's error).
+  Scalar engage_capacity_fraction = from_double<Scalar>(0.7);
   // Launch and stall protection in Drive (a stop-and-go car): below the lock-up the clutch
   // follows the engine speed, capacity = launch_capacity_per_rpm (rpm - launch_engage_rpm);
   // a locked clutch opens when the engine falls to stall_protect_rpm.

@@ -162,6 +162,10 @@ class ShiftSequencer {
     return in.clutch_capacity_nm < c_.clutch_open_threshold_nm;
   }
   void set_capacity(Scalar wanted);
+  // The engine request that gives the secondary shaft fill_w_l_dot_ with the clutch at
+  // T_cl_nm in `gear` (0: neutral), within the request limits.
+  void track_output(const SequencerInputs<Scalar>& in, const DrivelineModel<Scalar>& observer,
+                    Scalar T_cl_nm, int gear);
   void want_engine(InterventionMode mode, Scalar torque_nm, bool fast_path = false) {
     wanted_ = {mode, torque_nm, fast_path};
   }
@@ -198,6 +202,10 @@ class ShiftSequencer {
   // Engine request ramp state (torque cut, speed control, restore).
   Scalar request_nm_{};
   Scalar restore_from_nm_{};
+  // max_power's up shift tracking the output torque (upshift_fill_fraction): on in this
+  // shift, and the secondary shaft's acceleration it keeps.
+  bool tracking_ = false;
+  Scalar fill_w_l_dot_{};
 };
 
 }  // namespace flyshift::firmware
