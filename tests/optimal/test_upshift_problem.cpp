@@ -104,12 +104,12 @@ TEST(UpshiftProblem, OptimumIsFeasibleReplayedOpenLoopThroughThePlant) {
       const double w_l0 = paper_shift_point(config, from).w_l_rad_s;
       const double jump_rad_s =
           equations.J_p * (tau_old - tau_new) * w_l0 * tau_new / equations.J_l;
-      for (const std::size_t phase : {0U, 1U}) {
+      for (const std::size_t phase : {0U, 1U, 2U}) {
         EXPECT_LE(p.max_engine_speed_error_rad_s[phase], 0.01) << where << " phase " << phase;
         EXPECT_LE(p.max_output_speed_error_rad_s[phase], 0.01) << where << " phase " << phase;
       }
-      EXPECT_LE(p.max_engine_speed_error_rad_s[2], tau_new * jump_rad_s + 0.05) << where;
-      EXPECT_LE(p.max_output_speed_error_rad_s[2], jump_rad_s + 0.02) << where;
+      EXPECT_LE(p.max_engine_speed_error_rad_s[3], tau_new * jump_rad_s + 0.05) << where;
+      EXPECT_LE(p.max_output_speed_error_rad_s[3], jump_rad_s + 0.02) << where;
       EXPECT_LE(p.max_engine_torque_error_nm, 0.5) << where;
       EXPECT_GE(p.min_engine_rpm, 1000.0) << where;
       EXPECT_LT(p.max_engine_rpm, config.engine.fuel_cut_rpm) << where;
@@ -121,12 +121,14 @@ TEST(UpshiftProblem, OptimumIsFeasibleReplayedOpenLoopThroughThePlant) {
       EXPECT_NEAR(p.clutch_energy_j, r.clutch_energy_j, 0.03 * r.clutch_energy_j) << where;
       EXPECT_NEAR(p.gap_depth_pct, r.gap_depth_pct, 2.0) << where;
       std::printf(
-          "%s: node errors w_e %.4f/%.4f/%.3f w_l %.4f/%.4f/%.3f (jump %.3f) rad/s, T_e %.3f N m, "
+          "%s: node errors w_e %.4f/%.4f/%.4f/%.3f w_l %.4f/%.4f/%.4f/%.3f (jump %.3f) rad/s, "
+          "T_e %.3f N m, "
           "rpm %.0f..%.0f, slip min %.3f end %.3f, lock %.4f of T %.4f s, "
           "E %.2f/%.2f kJ, gap %.1f/%.1f %%\n",
           where.c_str(), p.max_engine_speed_error_rad_s[0], p.max_engine_speed_error_rad_s[1],
-          p.max_engine_speed_error_rad_s[2], p.max_output_speed_error_rad_s[0],
-          p.max_output_speed_error_rad_s[1], p.max_output_speed_error_rad_s[2], jump_rad_s,
+          p.max_engine_speed_error_rad_s[2], p.max_engine_speed_error_rad_s[3],
+          p.max_output_speed_error_rad_s[0], p.max_output_speed_error_rad_s[1],
+          p.max_output_speed_error_rad_s[2], p.max_output_speed_error_rad_s[3], jump_rad_s,
           p.max_engine_torque_error_nm, p.min_engine_rpm, p.max_engine_rpm,
           p.min_engagement_slip_rad_s, p.slip_at_end_rad_s, p.lock_time_s, r.duration_s,
           p.clutch_energy_j / 1000.0, r.clutch_energy_j / 1000.0, p.gap_depth_pct, r.gap_depth_pct);

@@ -71,8 +71,8 @@ TEST(ClosedLoop, UpshiftFatShiftsOneToFourSafely) {
 // both shifts at most 15 % of the torque before, the clutch no hotter, the shift faster,
 // the peak jerk at most 10 m/s^3. Measured: 1-2 in 1.44 s, 0 %, 20.2 kJ, 8.7; 2-3 in 1.29 s,
 // 8.7 %, 29.0 kJ, 3.8. Not yet met, so checked at what it reaches: 1.2 s a shift (the
-// release from the hold capacity alone takes 0.17 s; the bound's 0.86 and 0.95 s start from
-// the torque the clutch carries) and 10-100 km/h by 23.07 s (23.34 s).
+// engagement's quintic closes more slowly than the bound's full-capacity closing; the bound's
+// fastest shifts take 0.96 and 1.04 s) and 10-100 km/h by 23.07 s (23.34 s).
 TEST(ClosedLoop, GapFillingCalibrationFillsTheUpShiftsCoolerAndFasterThanMaxPower) {
   const ClosedLoopResult fill = run(load("upshift_fill.toml"), false);
   const ClosedLoopResult today = run(load("upshift.toml"), false);

@@ -3,6 +3,7 @@
 //   flyshift-optimal front [--shift 1-2|2-3|3-4|all] [--scenario FILE.toml]
 //                          [--strategies S,...] [--energy-weights a,b,...] [--w-time W]
 //                          [--w-gap W] [--w-jerk W] [--gap-limit-pct P] [--no-bounds]
+//                          [--pre-release]
 //                          [--intervals N] [--csv DIR] [--verbose]
 //
 // For each shift it solves the up-shift problem for each clutch-energy weight (the weighted-
@@ -65,6 +66,7 @@ struct FrontOptions {
   opt::UpshiftWeights weights;
   double gap_limit_pct = 15.0;
   bool no_bounds = false;
+  bool pre_release = false;
   int intervals = 16;
   std::string csv_dir;
   bool verbose = false;
@@ -230,6 +232,7 @@ int run_front(const FrontOptions& o) {
   opt::UpshiftSettings settings;
   settings.intervals_per_phase = o.intervals;
   settings.solver.verbose = o.verbose;
+  settings.unload_from_hold = !o.pre_release;
   int failures = 0;
   std::vector<ReportRow> report;
   for (const ShiftCase& c : cases) {
@@ -244,16 +247,17 @@ int run_front(const FrontOptions& o) {
     std::printf("  front (w_t %.3g, w_gap %.3g, w_jerk %.3g):\n", o.weights.time_per_s,
                 o.weights.gap, o.weights.jerk);
     std::printf(
-        "    w_E/kJ  converged  iter  duration_s  open_s  gap_depth_%%  gap_length_s  "
+        "    w_E/kJ  converged  iter  duration_s  release_s  open_s  gap_depth_%%  gap_length_s  "
         "clutch_energy_kJ  T_out_before_nm  cost\n");
     const auto front = opt::sweep_front(fat, start, o.weights, settings, o.energy_weights);
     for (const auto& p : front) {
       const auto& r = p.result;
       if (!r.report.converged) ++failures;
-      std::printf("    %6.3f  %9s  %4d  %10.3f  %6.3f  %11.1f  %12.3f  %16.2f  %15.1f  %.4f\n",
-                  p.energy_weight_per_kj, r.report.converged ? "yes" : "NO", r.report.iterations,
-                  r.duration_s, r.open_s, r.gap_depth_pct, r.gap_length_s,
-                  r.clutch_energy_j / 1000.0, r.T_out_before_nm, r.cost);
+      std::printf(
+          "    %6.3f  %9s  %4d  %10.3f  %9.3f  %6.3f  %11.1f  %12.3f  %16.2f  %15.1f  %.4f\n",
+          p.energy_weight_per_kj, r.report.converged ? "yes" : "NO", r.report.iterations,
+          r.duration_s, r.unload_s + r.release_s, r.open_s, r.gap_depth_pct, r.gap_length_s,
+          r.clutch_energy_j / 1000.0, r.T_out_before_nm, r.cost);
     }
 
     std::optional<opt::UpshiftResult> least_energy;
@@ -382,6 +386,8 @@ int main(int argc, char** argv) {
   front->add_option("--gap-limit-pct", o.gap_limit_pct, "gap depth of the least-energy bound, %")
       ->check(CLI::Range(0.0, 100.0));
   front->add_flag("--no-bounds", o.no_bounds, "the weighted-sum front only");
+  front->add_flag("--pre-release", o.pre_release,
+                  "the clutch starts at the torque it carries, not at its hold capacity");
   front->add_option("--intervals", o.intervals, "shooting intervals per phase")
       ->check(CLI::Range(4, 60));
   front->add_option("--csv", o.csv_dir, "directory for the fronts and the optimal trajectories");

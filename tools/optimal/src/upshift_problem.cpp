@@ -27,8 +27,18 @@ constexpr double kMinSlipPhaseS = 0.05;
 // at the paper's shift point; it may take longer (the engine torque rising meanwhile).
 constexpr double kMinReleaseS = 0.005;
 constexpr double kMaxReleaseS = 0.5;
+// The unload: the capacity from its hold value down to the torque the clutch carries, locked
+// (the actuator's rate makes it ~0.1 s from 400 N m).
+constexpr double kMinUnloadS = 0.001;
+constexpr double kMaxUnloadS = 0.5;
 
-enum PhaseIndex : int { kRelease = 0, kRatioChange = 1, kEngagement = 2, kPhaseCount = 3 };
+enum PhaseIndex : int {
+  kUnload = 0,
+  kRelease = 1,
+  kRatioChange = 2,
+  kEngagement = 3,
+  kPhaseCount = 4
+};
 
 // The plant's equations for one phase: the project's model, not a re-derivation.
 struct PhaseModel {
@@ -38,6 +48,7 @@ struct PhaseModel {
   double tau = 0.0;  // 0: neutral, clutch open
   bool slipping = false;
   Eigen::Matrix2d inverse_mass = Eigen::Matrix2d::Identity();
+  bool locked = false;  // the clutch locked in gear tau: one degree of freedom, w_e = tau w_l
 
   struct Point {
     Eigen::Vector2d w_dot;
@@ -53,6 +64,22 @@ struct PhaseModel {
     const double w_f = equations.flywheel_speed_rad_s(w_e, w_l);  // eq. 6
     const double L_f = equations.spin_loss_nm(w_f);               // eq. 14
     p.T_l_nm = road.torque_nm(w_l);                               // eq. 1
+    if (locked) {
+      // Eq. 26: the locked driveline's torque and inertia on the secondary shaft; the clutch
+      // carries what the engine row needs, without slip (no friction work).
+      const double J = equations.locked_inertia_kg_m2(tau);
+      const double w_l_dot = equations.locked_torque_nm(tau, T_e, p.T_l_nm, L_f) / J;
+      p.w_dot = Eigen::Vector2d(tau * w_l_dot, w_l_dot);
+      p.T_out_nm = equations.J_l * w_l_dot + p.T_l_nm;
+      const double per_nm = (equations.locked_torque_nm(tau, T_e + 1.0, p.T_l_nm, L_f) -
+                             equations.locked_torque_nm(tau, T_e, p.T_l_nm, L_f)) /
+                            J;
+      p.T_out_rate_nm_s = equations.J_l * per_nm * T_e_rate;
+      p.T_cl_nm = equations.locked_clutch_torque_nm(tau, T_e, L_f, w_l_dot);
+      static_cast<void>(c);
+      static_cast<void>(c_rate);
+      return p;
+    }
     p.T_cl_nm = slipping ? c : 0.0;
     p.w_dot = inverse_mass * equations.slipping_forces(tau, T_e, p.T_cl_nm, p.T_l_nm, L_f);
     p.T_out_nm = equations.J_l * p.w_dot(1) + p.T_l_nm;
@@ -65,14 +92,15 @@ struct PhaseModel {
   }
 };
 
-PhaseModel phase_model(const model::PlantConfiguration& configuration, double tau, bool slipping) {
+PhaseModel phase_model(const model::PlantConfiguration& configuration, int phase, double tau) {
   const model::DrivelineEquations equations(configuration.driveline, configuration.vehicle);
   PhaseModel pm{equations,
                 model::RoadLoad(configuration.vehicle, configuration.slope),
                 configuration.engine,
                 tau,
-                slipping,
-                equations.slipping_mass_matrix(tau).inverse()};
+                phase == kRelease || phase == kEngagement,
+                equations.slipping_mass_matrix(tau).inverse(),
+                phase == kUnload};
   return pm;
 }
 
@@ -127,6 +155,10 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
     // the TCU lowers the hold capacity to it without a slip), so the slip starts at zero.
     c0_nm_ = std::max(0.0, equations.locked_clutch_torque_nm(tau_old_, start.T_e_nm, L_f, w_l_dot));
   }
+  // The clutch starts at its hold capacity (as the TCU holds it in Drive) and comes down at
+  // the actuator's rate; unload_from_hold false: at the torque it carries (a pre-release).
+  c_start_nm_ =
+      settings.unload_from_hold ? std::max(c0_nm_, calibration.clutch_hold_capacity_nm) : c0_nm_;
 
   const double request_min_nm = calibration.engine_request_min_nm;
   const double request_max_nm = calibration.engine_request_max_nm;
@@ -141,7 +173,7 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
   problem.control_count = 2;
   problem.initial_state =
       Eigen::Vector4d(start.w_e_rad_s / kSpeedScale_rad_s, start.w_l_rad_s / kSpeedScale_rad_s,
-                      start.T_e_nm / kTorqueScale_nm, c0_nm_ / kTorqueScale_nm);
+                      start.T_e_nm / kTorqueScale_nm, c_start_nm_ / kTorqueScale_nm);
   problem.time_weight = weights.time_per_s;
   problem.rk4_substeps = 2;
   const double T0 = T_out0_nm_;
@@ -149,12 +181,15 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
   const model::EngineParameters engine = configuration.engine;
 
   for (int p = 0; p < kPhaseCount; ++p) {
-    const PhaseModel pm = phase_model(configuration, phase_ratio(p), p != kRatioChange);
+    const PhaseModel pm = phase_model(configuration, p, phase_ratio(p));
     Phase phase;
-    phase.intervals = p == kRelease ? settings.release_intervals : settings.intervals_per_phase;
-    phase.duration_min_s =
-        p == kRelease ? kMinReleaseS : (p == kRatioChange ? open_min_s_ : kMinSlipPhaseS);
-    phase.duration_max_s = p == kRelease ? kMaxReleaseS : kMaxPhaseS;
+    const bool short_phase = p == kUnload || p == kRelease;
+    phase.intervals = short_phase ? settings.release_intervals : settings.intervals_per_phase;
+    const std::array<double, kPhaseCount> min_s{kMinUnloadS, kMinReleaseS, open_min_s_,
+                                                kMinSlipPhaseS};
+    const std::array<double, kPhaseCount> max_s{kMaxUnloadS, kMaxReleaseS, kMaxPhaseS, kMaxPhaseS};
+    phase.duration_min_s = min_s[static_cast<std::size_t>(p)];
+    phase.duration_max_s = max_s[static_cast<std::size_t>(p)];
     phase.dynamics = [pm, T0, w](const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                  Eigen::VectorXd& x_dot) {
       const double T_e_rate = u(0) * kRateScale_nm_s;
@@ -184,22 +219,27 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
     // with a gap limit, the output torque at or above (1 - max_gap_depth) T_out0.
     const bool gap_limited = std::isfinite(settings.max_gap_depth);
     const double T_out_min_nm = (1.0 - settings.max_gap_depth) * T0;
-    const int slip_row = open ? -1 : 2;
+    // While unloading, the capacity at or above what the clutch carries (it stays locked).
+    const int clutch_row = open ? -1 : 2;
     const int gap_row = gap_limited ? (open ? 2 : 3) : -1;
     phase.path.count = 2 + (open ? 0 : 1) + (gap_limited ? 1 : 0);
-    phase.path.function = [engine, request_min_nm, request_max_nm, pm, slip_row, gap_row,
+    phase.path.function = [engine, request_min_nm, request_max_nm, pm, clutch_row, gap_row,
                            T_out_min_nm,
                            count = phase.path.count](const Eigen::VectorXd& x, Eigen::VectorXd& g) {
       const double w_e = x(0) * kSpeedScale_rad_s;
       const double w_l = x(1) * kSpeedScale_rad_s;
       const double T_e = x(2) * kTorqueScale_nm;
+      const double c = x(3) * kTorqueScale_nm;
       g.resize(count);
       g(0) = (T_e - torque_upper_nm(engine, request_max_nm, w_e)) / kTorqueScale_nm;
       g(1) = (T_e - torque_lower_nm(engine, request_min_nm, w_e)) / kTorqueScale_nm;
-      if (slip_row >= 0) g(slip_row) = (w_e - pm.tau * w_l) / kSpeedScale_rad_s;
-      if (gap_row >= 0) {
-        const double T_out = pm.at(w_e, w_l, T_e, x(3) * kTorqueScale_nm, 0.0, 0.0).T_out_nm;
-        g(gap_row) = (T_out - T_out_min_nm) / kTorqueScale_nm;
+      if (clutch_row >= 0 || gap_row >= 0) {
+        const PhaseModel::Point pt = pm.at(w_e, w_l, T_e, c, 0.0, 0.0);
+        if (clutch_row >= 0) {
+          g(clutch_row) = pm.locked ? (c - pt.T_cl_nm) / kTorqueScale_nm
+                                    : (w_e - pm.tau * w_l) / kSpeedScale_rad_s;
+        }
+        if (gap_row >= 0) g(gap_row) = (pt.T_out_nm - T_out_min_nm) / kTorqueScale_nm;
       }
     };
     phase.path.lower = Eigen::Vector4d(-kInfinity, 0.0, 0.0, 0.0).head(phase.path.count);
@@ -226,15 +266,16 @@ UpshiftProblem::UpshiftProblem(const model::PlantConfiguration& configuration,
 }
 
 double UpshiftProblem::phase_ratio(int phase) const {
-  if (phase == kRelease) return tau_old_;
+  if (phase == kUnload || phase == kRelease) return tau_old_;
   return phase == kRatioChange ? 0.0 : tau_new_;
 }
 
 Eigen::VectorXd UpshiftProblem::guess(double T_e_target_nm) const {
-  // The release: the capacity ramps to zero at a quarter of the actuator's rate, the engine
-  // torque held. The ratio change: the engine torque ramps to the target, integrated through
-  // the open-clutch dynamics. The engagement: the states move linearly to synchronism while
-  // the capacity ramps.
+  // The unload: the capacity from its start to the torque the clutch carries at 90 % of the
+  // actuator's rate. The release: the capacity ramps to zero at a quarter of the actuator's
+  // rate, the engine torque held. The ratio change: the engine torque ramps to the target,
+  // integrated through the open-clutch dynamics. The engagement: the states move linearly to
+  // synchronism while the capacity ramps.
   const ShootingProblem& p = shooting_->problem();
   const int n = settings_.intervals_per_phase;
   const int n_release = settings_.release_intervals;
@@ -243,7 +284,9 @@ Eigen::VectorXd UpshiftProblem::guess(double T_e_target_nm) const {
   const double release_guess_s =
       std::clamp(c0_nm_ / (0.25 * calibration.clutch_actuator_rate_nm_s), 0.02, kMaxReleaseS);
   const double slip_guess_s = 0.4;
-  t.phase_duration_s = {release_guess_s, open_min_s_, slip_guess_s};
+  const double unload_guess_s =
+      std::max(kMinUnloadS, (c_start_nm_ - c0_nm_) / (0.9 * calibration.clutch_actuator_rate_nm_s));
+  t.phase_duration_s = {unload_guess_s, release_guess_s, open_min_s_, slip_guess_s};
   Eigen::VectorXd x = p.initial_state;
   auto integrate_phase = [&](int phase, int intervals, const Eigen::Vector2d& u,
                              double duration_s) {
@@ -255,6 +298,10 @@ Eigen::VectorXd UpshiftProblem::guess(double T_e_target_nm) const {
       x = next;
     }
   };
+  integrate_phase(kUnload, n_release,
+                  Eigen::Vector2d(0.0, -(c_start_nm_ - c0_nm_) / unload_guess_s / kRateScale_nm_s),
+                  unload_guess_s);
+  x(3) = c0_nm_ / kTorqueScale_nm;  // where the slip starts (within rounding of the RK4 end)
   integrate_phase(kRelease, n_release,
                   Eigen::Vector2d(0.0, -c0_nm_ / release_guess_s / kRateScale_nm_s),
                   release_guess_s);
@@ -309,10 +356,11 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
   r.decision = decision;
   r.T_out_before_nm = T_out0_nm_;
   const Trajectory t = shooting_->unpack(decision);
+  r.unload_s = t.phase_duration_s[kUnload];
   r.release_s = t.phase_duration_s[kRelease];
   r.open_s = t.phase_duration_s[kRatioChange];
   r.slip_s = t.phase_duration_s[kEngagement];
-  r.duration_s = r.release_s + r.open_s + r.slip_s;
+  r.duration_s = r.unload_s + r.release_s + r.open_s + r.slip_s;
   const model::DrivelineEquations equations(configuration_.driveline, configuration_.vehicle);
   // Fine resimulation at 1 ms with the optimal controls (RK4 of the same equations).
   constexpr double kSample_s = 1e-3;
@@ -326,7 +374,7 @@ UpshiftResult UpshiftProblem::evaluate(const Eigen::VectorXd& decision) const {
         shooting_->problem().phases[static_cast<std::size_t>(phase)].intervals;
     const double h = t.phase_duration_s[static_cast<std::size_t>(phase)] / phase_intervals;
     const int steps = std::max(1, static_cast<int>(std::ceil(h / kSample_s)));
-    const PhaseModel pm = phase_model(configuration_, phase_ratio(phase), phase != kRatioChange);
+    const PhaseModel pm = phase_model(configuration_, phase, phase_ratio(phase));
     const Eigen::VectorXd u = t.u[static_cast<std::size_t>(k)];
     x = t.x[static_cast<std::size_t>(k)];  // restart at the node: the defects are ~0
     for (int s = 0; s < steps; ++s) {
@@ -368,7 +416,8 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
   UpshiftReplay replay;
   const Trajectory t = shooting_->unpack(result.decision);
   const double horizon_s = t.t_s.back();
-  const double release_end_s = t.phase_duration_s[kRelease];
+  const double unload_end_s = t.phase_duration_s[kUnload];
+  const double release_end_s = unload_end_s + t.phase_duration_s[kRelease];
   const double open_end_s = release_end_s + t.phase_duration_s[kRatioChange];
   const firmware::Calibration<double> calibration{};
 
@@ -422,11 +471,18 @@ UpshiftReplay UpshiftProblem::replay_open_loop(const UpshiftResult& result, doub
     model::PlantInputs inputs;
     inputs.tvo = initial.tvo;
     const double mid_s = now_s + 0.5 * dt;
-    const int phase_now =
-        mid_s < release_end_s ? kRelease : (mid_s < open_end_s ? kRatioChange : kEngagement);
-    inputs.gear_command = phase_now == kRelease
-                              ? start_.from_gear
-                              : (phase_now == kRatioChange ? 0 : start_.from_gear + 1);
+    int phase_now = kEngagement;
+    if (mid_s < unload_end_s) {
+      phase_now = kUnload;
+    } else if (mid_s < release_end_s) {
+      phase_now = kRelease;
+    } else if (mid_s < open_end_s) {
+      phase_now = kRatioChange;
+    }
+    inputs.gear_command =
+        phase_now == kRatioChange
+            ? 0
+            : (phase_now == kEngagement ? start_.from_gear + 1 : start_.from_gear);
     inputs.clutch_capacity_command_nm = phase_now == kRatioChange ? 0.0 : c_nm;
     inputs.intervention = {model::InterventionMode::set, T_e_nm, false};
     const model::PlantTruth& truth = plant.step(inputs).truth;

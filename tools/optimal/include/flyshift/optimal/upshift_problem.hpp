@@ -1,6 +1,9 @@
 // The optimal up shift i -> i+1 of the FAT on the plant model's equations (issue 14, item 1).
 //
-// Three phases, multiple-shot (multiple_shooting.hpp), solved by the interior-point method:
+// Four phases, multiple-shot (multiple_shooting.hpp), solved by the interior-point method:
+//   u. unload, old gear tau_old, clutch locked (1-DOF, eq. 26): the capacity comes down from
+//      its hold value (as the TCU holds the clutch in Drive) at the actuator's rate to the
+//      torque the clutch carries, staying at or above it; the engine torque free.
 //   0. release, old gear tau_old, clutch slipping: M w' = b with T_cl = capacity c (eqs.
 //      11-20 via model::DrivelineEquations), from c = the torque the locked clutch carries
 //      (eq. 26: the slip starts at zero) down to c = 0. The engine torque may rise meanwhile,
@@ -67,7 +70,10 @@ struct UpshiftWeights {
 
 struct UpshiftSettings {
   int intervals_per_phase = 12;  // of the ratio change and of the engagement
-  int release_intervals = 4;
+  int release_intervals = 4;     // of the unload and of the release
+  // The clutch starts at its hold capacity (true: as the TCU holds it in Drive) or at the
+  // torque it carries (false: what a pre-release in Drive would give).
+  bool unload_from_hold = true;
   double max_lockup_step_nm = 20.0;
   // The epsilon-constraint form of the front: finite, the output torque is kept at or above
   // (1 - max_gap_depth) T_out0 at every node (between nodes the fine resimulation judges it).
@@ -77,7 +83,7 @@ struct UpshiftSettings {
 
 struct UpshiftSample {
   double t_s = 0.0;
-  int phase = 0;  // 0 release (old gear, slipping), 1 ratio change (open), 2 engagement
+  int phase = 0;  // 0 unload (locked), 1 release (slipping), 2 ratio change (open), 3 engagement
   double w_e_rad_s = 0.0;
   double w_l_rad_s = 0.0;
   double w_f_rad_s = 0.0;
@@ -92,6 +98,7 @@ struct UpshiftResult {
   Eigen::VectorXd decision;  // for warm starts
   double cost = 0.0;
   double T_out_before_nm = 0.0;
+  double unload_s = 0.0;   // the capacity comes down to what the locked clutch carries
   double release_s = 0.0;  // phase 0: the old gear's clutch releases
   double open_s = 0.0;     // phase 1: the ratio changes, clutch open
   double slip_s = 0.0;     // phase 2: the new gear's clutch slips to lock-up
@@ -113,13 +120,13 @@ struct UpshiftResult {
 struct UpshiftReplay {
   std::vector<UpshiftSample> samples;
   // Plant against optimum at the shooting nodes (plant speeds interpolated to the node's
-  // time): the largest differences over the release [0], the ratio change [1] and the
-  // engagement [2] (a phase's nodes from its first on). The transcription leaves out what the
-  // plant's ideal synchroniser does as the new gear goes in: the primary shaft's momentum J_p
+  // time): the largest differences over the unload [0], the release [1], the ratio change [2]
+  // and the engagement [3] (a phase's nodes from its first on). The transcription leaves out what
+  // the plant's ideal synchroniser does as the new gear goes in: the primary shaft's momentum J_p
   // (tau_old - tau_new) w_l passes to the vehicle, a step in w_l (about 0.75 rad/s, 0.6 %, on the
   // paper's 1-2) that the engagement's errors carry.
-  std::array<double, 3> max_engine_speed_error_rad_s{};
-  std::array<double, 3> max_output_speed_error_rad_s{};
+  std::array<double, 4> max_engine_speed_error_rad_s{};
+  std::array<double, 4> max_output_speed_error_rad_s{};
   // Largest |engine torque the plant's ECU delivered - the set torque| (non-zero where the
   // ECU clamps the request to drag or full load: a torque bound violated between nodes).
   double max_engine_torque_error_nm = 0.0;
@@ -165,7 +172,8 @@ class UpshiftProblem {
   double tau_new_ = 0.0;
   double open_min_s_ = 0.0;
   double T_out0_nm_ = 0.0;
-  double c0_nm_ = 0.0;  // the capacity the release starts from: the locked clutch's torque
+  double c0_nm_ = 0.0;       // the capacity the slip starts from: the locked clutch's torque
+  double c_start_nm_ = 0.0;  // the capacity at the start (hold, or c0_nm_)
   std::unique_ptr<MultipleShooting> shooting_;
 };
 
