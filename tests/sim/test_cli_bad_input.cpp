@@ -184,5 +184,28 @@ TEST_F(SimCli, FlagsOverrideTheScenario) {
   EXPECT_EQ(values[7], "3");
 }
 
+// --bound: the FAT's up shifts beside their optimal-control bound. The 1-2 of the gap-filling
+// calibration within 8 s: its row, with the least energy for its gap below what it takes and
+// its cost above the optimum's (a shift cannot beat its bound).
+TEST_F(SimCli, BoundSetsEachUpShiftBesideTheOptimum) {
+  const CommandResult r = run(std::string("closed-loop ") + FLYSHIFT_SCENARIO_DIR +
+                              "/closed_loop/upshift_fill.toml --no-baseline --t-end 8 --bound");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto at = r.output.find("  1 -> 2  ", r.output.find("bound (optimal control"));
+  ASSERT_NE(at, std::string::npos) << r.output;
+  std::istringstream row(r.output.substr(at + 10));
+  double least_kj = 0.0;
+  double energy_over_pct = 0.0;
+  double nearest_w_E = 0.0;
+  double cost_over_pct = 0.0;
+  row >> least_kj >> energy_over_pct >> nearest_w_E >> cost_over_pct;
+  ASSERT_FALSE(row.fail()) << r.output.substr(at);
+  EXPECT_GT(least_kj, 5.0);
+  EXPECT_GT(energy_over_pct, 0.0);
+  EXPECT_GT(nearest_w_E, 0.0);
+  EXPECT_GT(cost_over_pct, 0.0);
+  EXPECT_LT(cost_over_pct, 50.0);
+}
+
 }  // namespace
 }  // namespace flyshift

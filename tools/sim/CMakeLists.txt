@@ -24,4 +24,6 @@ target_link_libraries(flyshift_sim_core PUBLIC flyshift::model flyshift::scenari
                                          PRIVATE flyshift::warnings)
 
 add_executable(flyshift-sim src/main.cpp)
-target_link_libraries(flyshift-sim PRIVATE flyshift::sim_core flyshift::hal_log CLI11::CLI11 flyshift::warnings)
+# --bound sets each up shift beside its optimal-control bound (tools/optimal, built on sim_core).
+target_link_libraries(flyshift-sim PRIVATE flyshift::sim_core flyshift::optimal flyshift::hal_log
+                                           CLI11::CLI11 flyshift::warnings)

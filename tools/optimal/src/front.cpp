@@ -1,5 +1,7 @@
 #include "flyshift/optimal/front.hpp"
 
+#include <limits>
+
 namespace flyshift::optimal {
 
 namespace {
@@ -68,6 +70,24 @@ LeastGap least_gap_for_energy(const model::PlantConfiguration& configuration,
     }
   }
   return best;
+}
+
+NearestPoint nearest_on_front(const UpshiftCostTerms& terms, const std::vector<FrontPoint>& front,
+                              const UpshiftWeights& weights) {
+  NearestPoint best{0.0, std::numeric_limits<double>::infinity()};
+  for (const FrontPoint& p : front) {
+    if (!p.result.report.converged) continue;
+    UpshiftWeights w = weights;
+    w.energy_per_kj = p.energy_weight_per_kj;
+    const double optimum = upshift_cost(cost_terms(p.result), w);
+    const double excess = 100.0 * (upshift_cost(terms, w) - optimum) / optimum;
+    if (excess < best.cost_excess_pct) best = {p.energy_weight_per_kj, excess};
+  }
+  return best;
+}
+
+std::vector<double> default_energy_weights() {
+  return {0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0};
 }
 
 }  // namespace flyshift::optimal

@@ -62,7 +62,7 @@ struct FrontOptions {
   std::vector<std::string> scenario_paths;
   std::optional<double> t_end_s;
   std::vector<std::string> strategies{"max_power", "min_slip", "comfort", "amt_baseline"};
-  std::vector<double> energy_weights{0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0};
+  std::vector<double> energy_weights = opt::default_energy_weights();
   opt::UpshiftWeights weights;
   double gap_limit_pct = 15.0;
   bool no_bounds = false;
@@ -152,28 +152,6 @@ std::string scenario_cases(const FrontOptions& o, const std::string& path,
   return {};
 }
 
-// The strategy's cost against the optimum's at the front's weights: the smallest excess
-// over the sweep, and the weight it is found at (where the strategy sits nearest the front).
-struct Nearest {
-  double energy_weight = 0.0;
-  double excess_pct = 0.0;
-};
-
-Nearest nearest_on_front(const opt::UpshiftCostTerms& terms,
-                         const std::vector<opt::FrontPoint>& front,
-                         const opt::UpshiftWeights& weights) {
-  Nearest best{0.0, std::numeric_limits<double>::infinity()};
-  for (const auto& p : front) {
-    if (!p.result.report.converged) continue;
-    opt::UpshiftWeights w = weights;
-    w.energy_per_kj = p.energy_weight_per_kj;
-    const double optimum = opt::upshift_cost(opt::cost_terms(p.result), w);
-    const double excess = 100.0 * (opt::upshift_cost(terms, w) - optimum) / optimum;
-    if (excess < best.excess_pct) best = {p.energy_weight_per_kj, excess};
-  }
-  return best;
-}
-
 // One strategy's shift in the closing table: its figures beside its front's least energy for
 // the same gap.
 struct ReportRow {
@@ -181,7 +159,7 @@ struct ReportRow {
   std::string shift;
   std::string strategy;
   flyshift::sim::ShiftRecord record;
-  Nearest nearest;
+  opt::NearestPoint nearest;
   std::optional<double> least_energy_j;
 };
 
@@ -203,7 +181,7 @@ void print_report(const std::vector<ReportRow>& rows) {
                 r.scenario.c_str(), r.shift.c_str(), r.strategy.c_str(),
                 r.record.end_s - r.record.start_s, r.record.torque_gap_depth_pct,
                 r.record.clutch_energy_j / 1000.0, r.record.peak_jerk_m_s3, least.c_str(),
-                over.c_str(), r.nearest.excess_pct);
+                over.c_str(), r.nearest.cost_excess_pct);
   }
 }
 
@@ -299,7 +277,7 @@ int run_front(const FrontOptions& o) {
           "  strategies: duration_s  gap_depth_%%  gap_length_s  clutch_energy_kJ  "
           "peak_jerk_m_s3  nearest w_E  cost over optimum_%%\n");
       for (const auto& [name, s] : c.strategies) {
-        const Nearest n = nearest_on_front(s.terms, front, o.weights);
+        const opt::NearestPoint n = opt::nearest_on_front(s.terms, front, o.weights);
         ReportRow row{c.scenario, c.label, name, s.record, n, std::nullopt};
         if (!o.no_bounds) {
           // The front's least energy for the strategy's own gap (at least 1 %: a gap of
@@ -312,7 +290,7 @@ int run_front(const FrontOptions& o) {
         std::printf("    %-12s %10.3f  %11.1f  %12.3f  %16.2f  %14.1f  %11.3f  %19.1f\n",
                     name.c_str(), s.record.end_s - s.record.start_s, s.record.torque_gap_depth_pct,
                     s.record.torque_gap_length_s, s.record.clutch_energy_j / 1000.0,
-                    s.record.peak_jerk_m_s3, n.energy_weight, n.excess_pct);
+                    s.record.peak_jerk_m_s3, n.energy_weight_per_kj, n.cost_excess_pct);
       }
     }
 
@@ -347,11 +325,11 @@ int run_front(const FrontOptions& o) {
       points << "strategy,duration_s,gap_depth_pct,gap_length_s,clutch_energy_kj,peak_jerk_m_s3,"
                 "nearest_energy_weight_per_kj,cost_over_optimum_pct\n";
       for (const auto& [name, s] : c.strategies) {
-        const Nearest n = nearest_on_front(s.terms, front, o.weights);
+        const opt::NearestPoint n = opt::nearest_on_front(s.terms, front, o.weights);
         points << name << ',' << s.record.end_s - s.record.start_s << ','
                << s.record.torque_gap_depth_pct << ',' << s.record.torque_gap_length_s << ','
                << s.record.clutch_energy_j / 1000.0 << ',' << s.record.peak_jerk_m_s3 << ','
-               << n.energy_weight << ',' << n.excess_pct << '\n';
+               << n.energy_weight_per_kj << ',' << n.cost_excess_pct << '\n';
       }
     }
   }

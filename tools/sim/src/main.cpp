@@ -2,8 +2,10 @@
 //
 //   flyshift-sim open-loop SCENARIO.toml [--out FILE.csv] [--inputs FILE.csv] [overrides]
 //   flyshift-sim closed-loop SCENARIO.toml [--out FILE.csv] [--strategy S] [--no-baseline]
+//   [--bound]
 //                            [--candump FILE.log]
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <optional>
@@ -12,6 +14,8 @@
 
 #include "flyshift/hal/atomic_file.hpp"
 #include "flyshift/hal/candump_log.hpp"
+#include "flyshift/optimal/front.hpp"
+#include "flyshift/optimal/strategy_shifts.hpp"
 #include "flyshift/scenario/scenario.hpp"
 #include "flyshift/sim/closed_loop.hpp"
 #include "flyshift/sim/open_loop.hpp"
@@ -95,6 +99,7 @@ struct ClosedLoopOptions {
   std::optional<double> t_end_s;
   bool no_baseline = false;
   bool quiet = false;
+  bool bound = false;
 };
 
 // Every frame of a SIL run as candump -L, in bus order (each step: the vehicle's frames the
@@ -211,6 +216,51 @@ int run_closed_loop_variant(const flyshift::scenario::Scenario& scenario, bool b
   return 0;
 }
 
+// --bound: each up shift of the FAT run beside its optimal-control bound (tools/optimal, from
+// the state where the shift starts): the front's least clutch energy for the shift's own gap
+// depth, and the shift's cost against the optimum's at the front's weights (the weight where
+// it comes nearest). The same figures as flyshift-optimal front --scenario.
+int print_bounds(const flyshift::scenario::Scenario& scenario) {
+  namespace opt = flyshift::optimal;
+  const std::string strategy = scenario.tcu ? scenario.tcu->strategy : "max_power";
+  auto run = opt::run_strategy(scenario, strategy);
+  if (!run.ok()) return fail(run.error().message());
+  auto configuration = flyshift::scenario::build_configuration(scenario);
+  if (!configuration.ok()) return fail(configuration.error().message());
+  const opt::UpshiftWeights weights{};
+  opt::UpshiftSettings settings;
+  settings.intervals_per_phase = 16;
+  std::printf(
+      "  bound (optimal control, w_t %.3g/s, w_gap %.3g, w_jerk %.3g; the least energy for the "
+      "shift's gap):\n",
+      weights.time_per_s, weights.gap, weights.jerk);
+  std::printf("  shift   least_energy_kJ  energy_over_%%  nearest_w_E  cost_over_optimum_%%\n");
+  for (const opt::StrategyShift& s : run.value().upshifts) {
+    if (s.record.output_torque_before_nm < 1.0) {
+      std::printf("  %d -> %d  no traction before the shift: not bounded\n", s.record.from_gear,
+                  s.record.to_gear);
+      continue;
+    }
+    const auto front = opt::sweep_front(configuration.value(), s.start, weights, settings,
+                                        opt::default_energy_weights());
+    const opt::NearestPoint nearest = opt::nearest_on_front(s.terms, front, weights);
+    const auto least =
+        opt::least_energy_for_gap(configuration.value(), s.start, settings,
+                                  std::max(0.01, s.record.torque_gap_depth_pct / 100.0));
+    if (least.report.converged) {
+      std::printf(
+          "  %d -> %d  %15.2f  %13.1f  %11.3f  %19.1f\n", s.record.from_gear, s.record.to_gear,
+          least.clutch_energy_j / 1000.0,
+          100.0 * (s.record.clutch_energy_j - least.clutch_energy_j) / least.clutch_energy_j,
+          nearest.energy_weight_per_kj, nearest.cost_excess_pct);
+    } else {
+      std::printf("  %d -> %d  %15s  %13s  %11.3f  %19.1f\n", s.record.from_gear, s.record.to_gear,
+                  "none", "-", nearest.energy_weight_per_kj, nearest.cost_excess_pct);
+    }
+  }
+  return 0;
+}
+
 int run_closed_loop_command(const ClosedLoopOptions& options) {
   auto loaded = flyshift::scenario::load_scenario(options.scenario_path);
   if (!loaded.ok()) return fail(loaded.error().message());
@@ -239,6 +289,9 @@ int run_closed_loop_command(const ClosedLoopOptions& options) {
                                            options.quiet, all_safe);
       status != 0) {
     return status;
+  }
+  if (options.bound) {
+    if (int status = print_bounds(scenario); status != 0) return status;
   }
   if (scenario.tcu->compare_baseline) {
     const std::string path = options.out_path.empty() ? "" : baseline_path(options.out_path);
@@ -301,6 +354,8 @@ int main(int argc, char** argv) {
                           "candump -L log of every frame of the FAT run, simulated-time stamps "
                           "(the baseline's beside it, *-baseline.log)");
   closed_loop->add_flag("--quiet", closed.quiet, "print no report");
+  closed_loop->add_flag("--bound", closed.bound,
+                        "each FAT up shift beside its optimal-control bound (flyshift-optimal)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

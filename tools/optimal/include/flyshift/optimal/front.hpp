@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "flyshift/model/configuration.hpp"
+#include "flyshift/optimal/strategy_shifts.hpp"
 #include "flyshift/optimal/upshift_problem.hpp"
 
 namespace flyshift::optimal {
@@ -54,5 +55,21 @@ struct LeastGap {
                                             const UpshiftStart& start,
                                             const UpshiftSettings& settings, double clutch_energy_j,
                                             double resolution = 0.01);
+
+// A shift's cost against the front's: at each converged point's weights, the shift's cost
+// over the optimum's; the smallest excess, and the clutch-energy weight it is found at (where
+// the shift sits nearest the front). Infinite when no point converged.
+struct NearestPoint {
+  double energy_weight_per_kj = 0.0;
+  double cost_excess_pct = 0.0;
+};
+
+[[nodiscard]] NearestPoint nearest_on_front(const UpshiftCostTerms& terms,
+                                            const std::vector<FrontPoint>& front,
+                                            const UpshiftWeights& weights);
+
+// The clutch-energy weights of the default front: flyshift-optimal's, and the closed-loop
+// report's.
+[[nodiscard]] std::vector<double> default_energy_weights();
 
 }  // namespace flyshift::optimal
