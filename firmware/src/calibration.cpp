@@ -81,6 +81,10 @@ CalibrationCheck validate(const Calibration<Scalar>& c) {
   if (!(c.engine_request_min_nm < c.engine_request_max_nm)) {
     return {CalibrationStatus::inconsistent, "engine_request_min_nm", "must be below the maximum"};
   }
+  if (c.ratio_change_timeout_s < c.ratio_change_time_s) {
+    return {CalibrationStatus::inconsistent, "ratio_change_time_s",
+            "must not exceed ratio_change_timeout_s"};
+  }
   if (!(c.stall_protect_rpm < c.launch_engage_rpm)) {
     return {CalibrationStatus::inconsistent, "stall_protect_rpm",
             "must be below launch_engage_rpm"};

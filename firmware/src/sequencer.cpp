@@ -35,6 +35,7 @@ void ShiftSequencer<Scalar>::configure(const Calibration<Scalar>& calibration) {
       .neutral_ns = nanoseconds_of(calibration.neutral_timeout_s),
       .gear_engage_ns = nanoseconds_of(calibration.gear_engage_timeout_s),
       .ratio_change_ns = nanoseconds_of(calibration.ratio_change_timeout_s),
+      .ratio_change_plan_ns = nanoseconds_of(calibration.ratio_change_time_s),
       .clutch_engage_ns = nanoseconds_of(calibration.clutch_engage_timeout_s),
       .torque_restore_ns =
           nanoseconds_of(calibration.torque_restore_time_s) + kTorqueRestoreGraceNs,
@@ -429,6 +430,11 @@ void ShiftSequencer<Scalar>::step_ratio_change(const SequencerInputs<Scalar>& in
     begin_engagement(in, observer, TransitionCause::speeds_matched);
   } else if (!handshake_.available()) {
     begin_engagement(in, observer, TransitionCause::engine_unavailable);
+  } else if (phase_elapsed_ns() >= timeouts_.ratio_change_plan_ns) {
+    // By design, not by timeout: where the engine alone would take longer than the plan
+    // (an up shift: only its drag slows the engine and the flywheel), the clutch closes the
+    // slip that is left, on its profile to synchronism.
+    begin_engagement(in, observer, TransitionCause::handover_planned);
   } else if (phase_elapsed_ns() > timeouts_.ratio_change_ns) {
     begin_engagement(in, observer, TransitionCause::ratio_change_timeout);
   }

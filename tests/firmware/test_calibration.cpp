@@ -88,6 +88,12 @@ TEST(Calibration, ContradictionsAreRejected) {
   c.stall_protect_rpm = c.launch_engage_rpm;
   EXPECT_EQ(validate(c).status, CalibrationStatus::inconsistent);
   c = {};
+  c.ratio_change_time_s = c.ratio_change_timeout_s + 0.1;  // the plan beyond its guard
+  EXPECT_EQ(validate(c).status, CalibrationStatus::inconsistent);
+  EXPECT_EQ(validate(c).parameter, "ratio_change_time_s");
+  c.ratio_change_time_s = c.ratio_change_timeout_s;  // equal: the plan ends first
+  EXPECT_TRUE(validate(c).ok());
+  c = {};
   c.max_auto_gear = 0;
   EXPECT_EQ(validate(c).status, CalibrationStatus::out_of_range);
 }

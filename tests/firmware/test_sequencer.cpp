@@ -296,7 +296,9 @@ TYPED_TEST(Sequencer, RatioChangeEndsNearSynchronism) {
   EXPECT_EQ(rig.step().phase, ShiftPhase::clutch_engage);
 }
 
-TYPED_TEST(Sequencer, RatioChangeTimesOutIntoTheEngagement) {
+// By design: where the engine does not reach the new gear's speed within the plan
+// (ratio_change_time_s 0.5 s), the clutch takes over on time, not on the timeout.
+TYPED_TEST(Sequencer, RatioChangeHandsOverToTheClutchAtItsPlannedEnd) {
   Rig<TypeParam> rig(ShiftStrategy::min_slip);
   rig.upshift_into(ShiftPhase::ratio_change);
   rig.engine_at_gear(2, 1000.0);
@@ -306,6 +308,26 @@ TYPED_TEST(Sequencer, RatioChangeTimesOutIntoTheEngagement) {
     ++steps;
   }
   EXPECT_EQ(rig.phase(), ShiftPhase::clutch_engage);
+  EXPECT_EQ(rig.out().last_transition.cause, TransitionCause::handover_planned);
+  // The engagement begins in the step 0.5 s after the phase's first (which upshift_into
+  // took): 499 more steps stay in the ratio change (the timeout below: past 1.2 s, 1200).
+  EXPECT_EQ(steps, 499);
+}
+
+// The timeout guards a plan beyond it (a calibration the check refuses).
+TYPED_TEST(Sequencer, RatioChangeTimesOutIntoTheEngagement) {
+  Rig<TypeParam> rig(ShiftStrategy::min_slip);
+  rig.c.ratio_change_time_s = from_double<TypeParam>(5.0);
+  rig.configure();
+  rig.upshift_into(ShiftPhase::ratio_change);
+  rig.engine_at_gear(2, 1000.0);
+  int steps = 0;
+  while (rig.step().phase == ShiftPhase::ratio_change && steps < 5000) {
+    rig.engine_at_gear(2, 1000.0);  // the engine does not follow
+    ++steps;
+  }
+  EXPECT_EQ(rig.phase(), ShiftPhase::clutch_engage);
+  EXPECT_EQ(rig.out().last_transition.cause, TransitionCause::ratio_change_timeout);
   EXPECT_EQ(steps, 1200);  // ratio_change_timeout_s 1.2: the engagement takes over
 }
 

@@ -194,9 +194,19 @@ std::vector<Scenario<S>> scenarios() {
          r.engine_at_gear(2, 250.0);
          r.step();
        }},
-      {{P::ratio_change, P::clutch_engage, C::ratio_change_timeout},
+      {{P::ratio_change, P::clutch_engage, C::handover_planned},
        [](Rig<S>& r) {
          min_slip(r);
+         r.upshift_into(P::ratio_change);
+         hold_slip_until(r, P::clutch_engage, 1000.0, 2000);
+       }},
+      // The timeout only guards: it is reached with a plan beyond it (which the calibration
+      // check refuses; the sequencer alone does not check it).
+      {{P::ratio_change, P::clutch_engage, C::ratio_change_timeout},
+       [](Rig<S>& r) {
+         r.c.strategy = ShiftStrategy::min_slip;
+         r.c.ratio_change_time_s = from_double<S>(5.0);
+         r.configure();
          r.upshift_into(P::ratio_change);
          hold_slip_until(r, P::clutch_engage, 1000.0, 2000);
        }},

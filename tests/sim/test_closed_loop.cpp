@@ -95,6 +95,36 @@ TEST(ClosedLoop, GapFillingCalibrationFillsTheUpShiftsCoolerAndFasterThanMaxPowe
   EXPECT_EQ(fill.final_diagnostics.mode, firmware::OperatingMode::normal);
 }
 
+// min_slip and comfort reach synchronism by design: in every shipped scenario their ratio
+// change ends with the speeds matched or at its planned end (ratio_change_time_s: the clutch
+// closes the rest), never on its timeout.
+TEST(ClosedLoop, MinSlipAndComfortNeverEndTheRatioChangeOnItsTimeout) {
+  for (const char* name : {"upshift.toml", "downshift.toml", "tipin.toml", "backout.toml",
+                           "kickdown.toml", "stop_and_go.toml", "manual.toml"}) {
+    for (const char* strategy : {"min_slip", "comfort"}) {
+      scenario::Scenario s = load(name);
+      if (!s.tcu) s.tcu = scenario::TcuSettings{};
+      s.tcu->strategy = strategy;
+      int ratio_changes = 0;
+      int timeouts = 0;
+      std::uint32_t seen = 0;
+      ClosedLoopHooks hooks;
+      hooks.sink = [&](const StepView& view) {
+        const auto& q = view.diagnostics.sequencer;
+        if (q.transition_count == seen) return;
+        seen = q.transition_count;
+        if (q.last_transition.from != firmware::ShiftPhase::ratio_change) return;
+        ++ratio_changes;
+        if (q.last_transition.cause == firmware::TransitionCause::ratio_change_timeout) ++timeouts;
+      };
+      const ClosedLoopResult r = run(s, false, hooks);
+      expect_safe(r);
+      EXPECT_EQ(timeouts, 0) << name << " " << strategy << ": " << ratio_changes
+                             << " ratio changes";
+    }
+  }
+}
+
 TEST(ClosedLoop, UpshiftBaselineShiftsWithATorqueGap) {
   const ClosedLoopResult r = run(load("upshift.toml"), true);
   expect_safe(r);

@@ -474,13 +474,13 @@ const FaultRow kRows[] = {
      .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
      .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,
      .clutch_kept = true},
-    // min_slip hands the engine torque back over the engagement: the loss ends that
-    // intervention, so the engagement aborts (no hold) and closes again; over at 4.04 s (3.69
-    // without the fault).
-    {.name = "ecu_data_lost_30ms_in_engagement_min_slip", .start_s = 2.9, .end_s = 2.93,
+    // min_slip hands the engine torque back over the engagement (1.99 s to 2.90 s): the loss
+    // ends that intervention, so the engagement aborts (no hold) and closes again; over at
+    // 3.41 s (3.15 s without the fault).
+    {.name = "ecu_data_lost_30ms_in_engagement_min_slip", .start_s = 2.4, .end_s = 2.43,
      .apply = drop<can::ECU_EngineData::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
      .flag = &FaultReport::ecu_comms, .final_mode = kNormal, .final_gear = 2, .t_end_s = 5.0,
-     .in_drive_by_s = 4.2, .strategy = firmware::ShiftStrategy::min_slip},
+     .in_drive_by_s = 3.6, .strategy = firmware::ShiftStrategy::min_slip},
     {.name = "clutch_status_lost_30ms_in_engagement", .start_s = 1.6, .end_s = 1.63,
      .apply = drop<can::CLU_ClutchStatus::kFrameId>, .mode = kLimp, .deadline_ms = timeout_ms(5),
      .flag = &FaultReport::clutch_comms, .final_mode = kNormal, .final_gear = 2, .in_drive_by_s = 3.05,

@@ -124,6 +124,10 @@ struct Calibration {
   Scalar neutral_timeout_s = from_double<Scalar>(0.4);
   Scalar gear_engage_timeout_s = from_double<Scalar>(0.8);
   Scalar ratio_change_timeout_s = from_double<Scalar>(1.2);
+  // The ratio change's planned end (the speed-control strategies): the engine steers its speed
+  // towards the new gear's for at most this long, then the clutch closes the slip that is left
+  // on its profile to synchronism. Below the timeout, which then only guards.
+  Scalar ratio_change_time_s = from_double<Scalar>(0.5);
   Scalar clutch_engage_timeout_s = from_double<Scalar>(2.0);
   Scalar torque_restore_time_s = from_double<Scalar>(0.25);
   Scalar shift_timeout_s = from_double<Scalar>(4.0);

@@ -68,6 +68,7 @@ inline constexpr auto kCalibrationParameters = std::to_array<P<Scalar>>({
   P<Scalar>{"neutral_timeout_s", "s", 0.05, 5.0, "phase timeout: to neutral", &Calibration<Scalar>::neutral_timeout_s},
   P<Scalar>{"gear_engage_timeout_s", "s", 0.05, 5.0, "phase timeout: gear engage", &Calibration<Scalar>::gear_engage_timeout_s},
   P<Scalar>{"ratio_change_timeout_s", "s", 0.05, 5.0, "phase timeout: ratio change", &Calibration<Scalar>::ratio_change_timeout_s},
+  P<Scalar>{"ratio_change_time_s", "s", 0.02, 5.0, "ratio change's planned end: the clutch closes the rest", &Calibration<Scalar>::ratio_change_time_s},
   P<Scalar>{"clutch_engage_timeout_s", "s", 0.1, 10.0, "phase timeout: clutch engagement", &Calibration<Scalar>::clutch_engage_timeout_s},
   P<Scalar>{"torque_restore_time_s", "s", 0.01, 5.0, "torque ramp back in", &Calibration<Scalar>::torque_restore_time_s},
   P<Scalar>{"shift_timeout_s", "s", 0.5, 20.0, "overall shift timer", &Calibration<Scalar>::shift_timeout_s},

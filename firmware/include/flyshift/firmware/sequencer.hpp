@@ -176,6 +176,7 @@ class ShiftSequencer {
     std::int64_t neutral_ns = 0;
     std::int64_t gear_engage_ns = 0;
     std::int64_t ratio_change_ns = 0;
+    std::int64_t ratio_change_plan_ns = 0;  // the planned end (ratio_change_time_s)
     std::int64_t clutch_engage_ns = 0;
     std::int64_t torque_restore_ns = 0;  // the ramp and its grace
     std::int64_t shift_ns = 0;

@@ -28,6 +28,7 @@
 //   gear_engage    --feedback_lost------------> abort
 //   gear_engage    --shift_timeout------------> abort
 //   ratio_change   --speeds_matched-----------> clutch_engage
+//   ratio_change   --handover_planned---------> clutch_engage
 //   ratio_change   --ratio_change_timeout-----> clutch_engage
 //   ratio_change   --engine_unavailable-------> clutch_engage
 //   ratio_change   --feedback_lost------------> abort
@@ -92,6 +93,7 @@ enum class TransitionCause : std::uint8_t {
   abort_timeout,
   safe_state_requested,
   resumed_mid_shift,
+  handover_planned,  // the ratio change's planned end: the clutch closes the slip that is left
 };
 
 struct ShiftTransition {
@@ -100,7 +102,7 @@ struct ShiftTransition {
   TransitionCause cause = TransitionCause::none;
 };
 
-inline constexpr std::array<ShiftTransition, 32> kShiftTransitions{{
+inline constexpr std::array<ShiftTransition, 33> kShiftTransitions{{
     {ShiftPhase::drive, ShiftPhase::clutch_release, TransitionCause::shift_requested},
     {ShiftPhase::clutch_release, ShiftPhase::neutral, TransitionCause::clutch_open},
     {ShiftPhase::clutch_release, ShiftPhase::abort, TransitionCause::release_timeout},
@@ -116,6 +118,7 @@ inline constexpr std::array<ShiftTransition, 32> kShiftTransitions{{
     {ShiftPhase::gear_engage, ShiftPhase::abort, TransitionCause::feedback_lost},
     {ShiftPhase::gear_engage, ShiftPhase::abort, TransitionCause::shift_timeout},
     {ShiftPhase::ratio_change, ShiftPhase::clutch_engage, TransitionCause::speeds_matched},
+    {ShiftPhase::ratio_change, ShiftPhase::clutch_engage, TransitionCause::handover_planned},
     {ShiftPhase::ratio_change, ShiftPhase::clutch_engage, TransitionCause::ratio_change_timeout},
     {ShiftPhase::ratio_change, ShiftPhase::clutch_engage, TransitionCause::engine_unavailable},
     {ShiftPhase::ratio_change, ShiftPhase::abort, TransitionCause::feedback_lost},
@@ -194,6 +197,8 @@ inline constexpr std::array<ShiftTransition, 32> kShiftTransitions{{
       return "speeds_matched";
     case TransitionCause::ratio_change_timeout:
       return "ratio_change_timeout";
+    case TransitionCause::handover_planned:
+      return "handover_planned";
     case TransitionCause::engine_unavailable:
       return "engine_unavailable";
     case TransitionCause::locked:
