@@ -296,17 +296,25 @@ TYPED_TEST(Sequencer, RatioChangeEndsNearSynchronism) {
   EXPECT_EQ(rig.step().phase, ShiftPhase::clutch_engage);
 }
 
-// By design: where the engine does not reach the new gear's speed within the plan
-// (ratio_change_time_s 0.5 s), the clutch takes over on time, not on the timeout.
-TYPED_TEST(Sequencer, RatioChangeHandsOverToTheClutchAtItsPlannedEnd) {
-  Rig<TypeParam> rig(ShiftStrategy::min_slip);
+// Into the up shift's ratio change, then the steps it stays there with the engine kept 1000 rpm
+// from the new gear's speed (it does not follow the speed control).
+template <typename Scalar>
+int steps_in_a_ratio_change_that_does_not_converge(Rig<Scalar>& rig) {
   rig.upshift_into(ShiftPhase::ratio_change);
   rig.engine_at_gear(2, 1000.0);
   int steps = 0;
   while (rig.step().phase == ShiftPhase::ratio_change && steps < 5000) {
-    rig.engine_at_gear(2, 1000.0);  // the engine does not follow
+    rig.engine_at_gear(2, 1000.0);
     ++steps;
   }
+  return steps;
+}
+
+// By design: where the engine does not reach the new gear's speed within the plan
+// (ratio_change_time_s 0.5 s), the clutch takes over on time, not on the timeout.
+TYPED_TEST(Sequencer, RatioChangeHandsOverToTheClutchAtItsPlannedEnd) {
+  Rig<TypeParam> rig(ShiftStrategy::min_slip);
+  const int steps = steps_in_a_ratio_change_that_does_not_converge(rig);
   EXPECT_EQ(rig.phase(), ShiftPhase::clutch_engage);
   EXPECT_EQ(rig.out().last_transition.cause, TransitionCause::handover_planned);
   // The engagement begins in the step 0.5 s after the phase's first (which upshift_into
@@ -319,13 +327,7 @@ TYPED_TEST(Sequencer, RatioChangeTimesOutIntoTheEngagement) {
   Rig<TypeParam> rig(ShiftStrategy::min_slip);
   rig.c.ratio_change_time_s = from_double<TypeParam>(5.0);
   rig.configure();
-  rig.upshift_into(ShiftPhase::ratio_change);
-  rig.engine_at_gear(2, 1000.0);
-  int steps = 0;
-  while (rig.step().phase == ShiftPhase::ratio_change && steps < 5000) {
-    rig.engine_at_gear(2, 1000.0);  // the engine does not follow
-    ++steps;
-  }
+  const int steps = steps_in_a_ratio_change_that_does_not_converge(rig);
   EXPECT_EQ(rig.phase(), ShiftPhase::clutch_engage);
   EXPECT_EQ(rig.out().last_transition.cause, TransitionCause::ratio_change_timeout);
   EXPECT_EQ(steps, 1200);  // ratio_change_timeout_s 1.2: the engagement takes over

@@ -4,18 +4,14 @@
 
 #include <cstdlib>
 
+#include "coarse_settings.hpp"
 #include "flyshift/model/configuration.hpp"
 #include "flyshift/optimal/front.hpp"
 
 namespace flyshift::optimal {
 namespace {
 
-UpshiftSettings coarse() {
-  UpshiftSettings s;
-  s.intervals_per_phase = 8;
-  s.solver.verbose = std::getenv("FLYSHIFT_OPTIMAL_VERBOSE") != nullptr;
-  return s;
-}
+using test::coarse;
 
 // The gap limit holds at the nodes; between them (the fine resimulation) the depth may pass
 // it by the little the output torque sags within an interval: at most 1.5 points here.

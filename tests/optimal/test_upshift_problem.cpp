@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "coarse_settings.hpp"
 #include "flyshift/model/configuration.hpp"
 #include "flyshift/model/driveline.hpp"
 #include "flyshift/optimal/upshift_problem.hpp"
@@ -12,12 +13,7 @@
 namespace flyshift::optimal {
 namespace {
 
-UpshiftSettings coarse() {
-  UpshiftSettings s;
-  s.intervals_per_phase = 8;
-  s.solver.verbose = std::getenv("FLYSHIFT_OPTIMAL_VERBOSE") != nullptr;
-  return s;
-}
+using test::coarse;
 
 TEST(UpshiftProblem, OneToTwoConvergesToSynchronism) {
   const auto config = model::fat_configuration();
