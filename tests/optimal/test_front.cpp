@@ -2,7 +2,8 @@
 // depth, and the least depth for a clutch energy.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
+#include <cmath>
+#include <vector>
 
 #include "coarse_settings.hpp"
 #include "flyshift/model/configuration.hpp"
@@ -74,6 +75,33 @@ TEST(LeastGapForEnergy, ReportsNothingBelowTheLeastEnergyOfAnyShift) {
       least_gap_for_energy(config, paper_shift_point(config, 1), coarse(), 100.0, 0.05);
   EXPECT_FALSE(g.found);
   EXPECT_EQ(g.solves, 1);
+}
+
+// A shift against the front: at each converged point's weights its cost over the optimum's,
+// the smallest excess and where; points that did not converge do not count.
+TEST(NearestOnFront, TakesTheSmallestExcessOverTheConvergedPoints) {
+  auto point = [](double w_E, double duration_s, double energy_j, bool converged) {
+    FrontPoint p;
+    p.energy_weight_per_kj = w_E;
+    p.result.duration_s = duration_s;
+    p.result.clutch_energy_j = energy_j;
+    p.result.report.converged = converged;
+    return p;
+  };
+  UpshiftWeights weights;
+  weights.gap = 0.0;
+  weights.jerk = 0.0;  // cost = duration + w_E energy / kJ
+  const std::vector<FrontPoint> front{point(0.1, 1.0, 20000.0, true),   // optimum 3.0
+                                      point(1.0, 2.0, 10000.0, true),   // optimum 12.0
+                                      point(2.0, 1.0, 1000.0, false)};  // not converged
+  const UpshiftCostTerms shift{1.5, 0.0, 15000.0, 0.0};
+  // At 0.1: 1.5 + 1.5 = 3.0, 0 % over; at 1.0: 1.5 + 15 = 16.5, 37.5 % over.
+  const NearestPoint n = nearest_on_front(shift, front, weights);
+  EXPECT_DOUBLE_EQ(n.energy_weight_per_kj, 0.1);
+  EXPECT_NEAR(n.cost_excess_pct, 0.0, 1e-12);
+  const UpshiftCostTerms hot{1.0, 0.0, 30000.0, 0.0};  // 4.0 (33 %) and 31.0 (158 %)
+  EXPECT_NEAR(nearest_on_front(hot, front, weights).cost_excess_pct, 100.0 / 3.0, 1e-9);
+  EXPECT_TRUE(std::isinf(nearest_on_front(shift, {front[2]}, weights).cost_excess_pct));
 }
 
 }  // namespace
